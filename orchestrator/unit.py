@@ -9,9 +9,13 @@ own input and output vectors, so that a communication step builds no Python obje
 from __future__ import annotations
 
 import atexit
+import contextlib
 import ctypes
 import hashlib
+import os
+import shutil
 import tempfile
+import time
 from pathlib import Path
 
 import fmpy
@@ -25,26 +29,99 @@ from .ssp import Component
 _STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
 _EXTRACTED: dict[str, Path] = {}
 _EXTRACT_ROOT: tempfile.TemporaryDirectory | None = None
+#: Environment variable naming the persistent extraction folder; ``off`` extracts to a
+#: temporary folder per process instead.
+FMU_CACHE_ENV = "ACSR_FMU_CACHE"
+_COMPLETE = ".acsr_extracted"
+#: Cached extractions not used for this long are removed when a new one is made [s].
+CACHE_MAX_IDLE = 30 * 86400.0
+
+
+def fmu_cache_root() -> Path | None:
+    """The persistent folder FMUs are extracted to, or None when caching is off.
+
+    ``$ACSR_FMU_CACHE`` if set (``off`` disables the cache), else
+    ``$XDG_CACHE_HOME/acsr-cosim/fmus`` (``~/.cache/acsr-cosim/fmus``).
+    """
+    value = os.environ.get(FMU_CACHE_ENV)
+    if value is not None:
+        return None if value.strip().lower() in ("off", "0", "no", "") else Path(value)
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "acsr-cosim" / "fmus"
+
+
+def _extract_persistent(fmu_path: Path, key: str, root: Path) -> Path | None:
+    """Extract into ``root/<stem>_<key16>`` once, atomically; None if ``root`` is unusable.
+
+    The folder is keyed by the FMU's content, so every process running the same FMU finds the
+    same files at the same path with the same modification times. That is what lets code
+    caches keyed by source path and time (numba's ``cache=True``) hit across processes: an FMU
+    extracted to a new temporary folder per process recompiles its kernels every time.
+    """
+    folder = root / f"{fmu_path.stem}_{key[:16]}"
+    marker = folder / _COMPLETE
+    if marker.is_file():
+        with contextlib.suppress(OSError):
+            os.utime(marker)  # last use, for pruning
+        return folder
+    _prune(root)
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=f".{folder.name}_", dir=root))
+    except OSError:
+        return None
+    try:
+        fmpy.extract(str(fmu_path), str(staging))
+        (staging / _COMPLETE).write_text(str(fmu_path) + "\n")
+        try:
+            os.rename(staging, folder)
+        except OSError:  # another process won the race (or a stale incomplete folder)
+            if not (folder / _COMPLETE).is_file():
+                shutil.rmtree(folder, ignore_errors=True)
+                os.rename(staging, folder)
+    except OSError:
+        return None
+    finally:
+        if staging.exists():
+            shutil.rmtree(staging, ignore_errors=True)
+    return folder if (folder / _COMPLETE).is_file() else None
+
+
+def _prune(root: Path) -> None:
+    """Remove cached extractions whose last use is older than :data:`CACHE_MAX_IDLE`."""
+    now = time.time()
+    with contextlib.suppress(OSError):
+        for entry in root.iterdir():
+            marker = entry / _COMPLETE
+            with contextlib.suppress(OSError):
+                if marker.is_file() and now - marker.stat().st_mtime > CACHE_MAX_IDLE:
+                    shutil.rmtree(entry, ignore_errors=True)
 
 
 def extracted_fmu(fmu_path: Path) -> Path:
-    """Folder holding the extracted FMU, shared by every instance of it in this process.
+    """Folder holding the extracted FMU, shared by every instance of it.
 
     Extracted once per content (SHA-256 of the file, so the same FMU in a re-extracted SSP is
-    found again) and kept until the process exits: pythonfmu FMUs put their ``resources/`` on
-    ``sys.path`` and their modules stay cached, so a folder deleted while the process lives can
-    break a later instance (TOOLCHAIN.md).
+    found again) into a persistent cache folder (:func:`fmu_cache_root`) shared by all
+    processes, or, with the cache off or unwritable, into a temporary folder kept until the
+    process exits: pythonfmu FMUs put their ``resources/`` on ``sys.path`` and their modules stay
+    cached, so a folder deleted while the process lives can break a later instance
+    (TOOLCHAIN.md). Cached folders are never deleted by the master.
     """
     global _EXTRACT_ROOT
     key = hashlib.sha256(fmu_path.read_bytes()).hexdigest()
     folder = _EXTRACTED.get(key)
-    if folder is None or not folder.is_dir():
+    if folder is not None and folder.is_dir():
+        return folder
+    root = fmu_cache_root()
+    folder = _extract_persistent(fmu_path, key, root) if root is not None else None
+    if folder is None:
         if _EXTRACT_ROOT is None:
             _EXTRACT_ROOT = tempfile.TemporaryDirectory(prefix="acsr_fmus_")
             atexit.register(_EXTRACT_ROOT.cleanup)
         folder = Path(tempfile.mkdtemp(prefix=fmu_path.stem + "_", dir=_EXTRACT_ROOT.name))
         fmpy.extract(str(fmu_path), str(folder))
-        _EXTRACTED[key] = folder
+    _EXTRACTED[key] = folder
     return folder
 
 
