@@ -213,3 +213,130 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 if __name__ == "__main__":  # pragma: no cover
     raise SystemExit(main())
+
+
+# ----------------------------------------------------------------------- libcosim, separately
+
+def libcosim_series(system: str | Path, step_ns: int, n_steps: int, signals: Sequence[str],
+                    out: str | Path, warmup_steps: int = 0) -> dict:
+    """Run an SSP in OSP libcosim (its fixed-step algorithm) in *this* process and save the
+    time series of ``signals`` (``Component.variable``) to ``out`` (``.npz``).
+
+    Steps in chunks of 50 until ``n_steps`` or until libcosim reports a failed step; the
+    first ``warmup_steps`` of them are not timed (first-call costs such as a JIT compile).
+    Returns ``steps`` (completed), ``wall_s`` (the timed steps only), ``timed_steps``, ``ok``.
+    Run it in a separate process (:func:`libcosim_series_in_child`): libcosim and fmpy
+    hosting the same pythonfmu FMUs in one process can corrupt the heap at exit.
+    """
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.ERROR)
+    execution = CosimExecution.from_ssp_file(str(system), step_size=int(step_ns))
+    index = {info.name.decode(): info.index for info in execution.slave_infos()}
+    observer = CosimObserver.create_time_series(buffer_size=n_steps + 10)
+    execution.add_observer(observer)
+    refs = {}
+    for signal in signals:
+        comp, var = signal.split(".", 1)
+        vr = next(v.reference for v in execution.slave_variables(index[comp])
+                  if v.name.decode() == var)
+        refs[signal] = (index[comp], vr)
+        observer.start_time_series(index[comp], vr, CosimVariableType.REAL)
+    done, ok = 0, True
+    if warmup_steps:
+        ok = bool(execution.step(step_count=int(warmup_steps)))
+        done = int(warmup_steps) if ok else 0
+    start = time.perf_counter()
+    chunk = 50
+    while ok and done < n_steps:
+        k = min(chunk, n_steps - done)
+        if not execution.step(step_count=k):
+            ok = False
+            break
+        done += k
+    wall = time.perf_counter() - start
+    arrays = {}
+    for signal, (slave, vr) in refs.items():
+        times, _, values = observer.time_series_real_samples(slave, vr, from_step=0,
+                                                             sample_count=n_steps + 1)
+        arrays[signal] = np.array(values)
+        arrays["time"] = np.array(times) * 1e-9
+    np.savez(out, **arrays)
+    return {"steps": done, "wall_s": wall, "timed_steps": done - int(warmup_steps), "ok": ok}
+
+
+# os._exit after the result: libcosim's teardown with pythonfmu FMUs can abort the process
+# ("corrupted double-linked list") after a refused step; the results are complete by then
+_CHILD = ("import json, os, sys; from orchestrator.benchmark import libcosim_series; "
+          "print('RESULT ' + json.dumps(libcosim_series(sys.argv[1], int(sys.argv[2]), "
+          "int(sys.argv[3]), [s for s in sys.argv[4].split(',') if s], sys.argv[5], "
+          "int(sys.argv[6]))), flush=True); sys.stderr.flush(); os._exit(0)")
+
+
+def libcosim_series_in_child(system: str | Path, step_ns: int, n_steps: int,
+                             signals: Sequence[str], folder: str | Path,
+                             timeout_s: float = 900.0, warmup_steps: int = 0,
+                             env: dict[str, str] | None = None) -> dict | None:
+    """:func:`libcosim_series` in a child process; returns its result plus ``series`` (name ->
+    array, ``time`` [s]) and ``maxrss_kb`` of the child, or None when libcosimpy is missing.
+    ``env``: extra environment variables of the child.
+
+    Raises
+    ------
+    RuntimeError
+        The child failed (its last stderr lines in the message).
+    """
+    import importlib.util
+    import sys
+
+    if importlib.util.find_spec("libcosimpy") is None:
+        return None
+    out = Path(folder) / "libcosim_series.npz"
+    cmd = [sys.executable, "-c", _CHILD, str(system), str(int(step_ns)), str(int(n_steps)),
+           ",".join(signals), str(out), str(int(warmup_steps))]
+    result, maxrss = run_child_json(cmd, timeout_s, "libcosim child", env)
+    result["maxrss_kb"] = maxrss
+    with np.load(out) as data:
+        result["series"] = {k: data[k] for k in data.files}
+    return result
+
+
+def run_child_json(cmd: Sequence[str], timeout_s: float, what: str,
+                   env: dict[str, str] | None = None) -> tuple[dict, int]:
+    """Run ``cmd``, wait for it with ``os.wait4`` and return the JSON of its last stdout line
+    starting ``RESULT `` and its peak resident memory (``ru_maxrss`` of that child alone) [kB].
+
+    Raises
+    ------
+    RuntimeError
+        Timeout, non-zero exit or no result line (the child's last stderr lines quoted).
+    """
+    import json
+    import os
+    import subprocess
+
+    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+        proc = subprocess.Popen(list(cmd), stdout=out, stderr=err, text=True,
+                                env={**os.environ, **env} if env else None)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
+            if pid:
+                break
+            if time.monotonic() > deadline:
+                proc.kill()
+                os.wait4(proc.pid, 0)
+                raise RuntimeError(f"{what} timed out after {timeout_s:g} s")
+            time.sleep(0.05)
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        stdout, stderr = out.read(), err.read()
+    lines = [ln for ln in stdout.splitlines() if ln.startswith("RESULT ")]
+    if proc.returncode != 0 or not lines:
+        raise RuntimeError(f"{what} failed (exit {proc.returncode}): "
+                           + " | ".join(stderr.strip().splitlines()[-3:]))
+    return json.loads(lines[-1][len("RESULT "):]), int(usage.ru_maxrss)

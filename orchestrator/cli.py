@@ -25,6 +25,7 @@ BENCHMARKS: dict[str, str] = {
     "fuselage": "fmus.fuselage.benchmark",
     "controller": "fmus.controller.benchmark",
     "master": "orchestrator.benchmark",
+    "case": "orchestrator.case.bench",
 }
 
 
@@ -97,8 +98,23 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             module = importlib.import_module(BENCHMARKS[name])
             print(f"== benchmark: {name} ==", flush=True)
             argv = _controller_bench_argv(scratch) if name == "controller" else []
+            if name == "case":
+                argv = _case_bench_argv(args)
             status |= int(module.main(argv) or 0)
     return status
+
+
+def _case_bench_argv(args: argparse.Namespace) -> list[str]:
+    """The coupled-case benchmark's options (orchestrator/case/bench.py)."""
+    argv = ["--system", args.system, "--mu", repr(args.mu), "--controller", args.controller,
+            "--revs", str(args.revs), "--libcosim-steps", str(args.libcosim_steps)]
+    if args.algorithm:
+        argv += ["--algorithm", args.algorithm]
+    if args.no_libcosim:
+        argv.append("--no-libcosim")
+    if args.json:
+        argv += ["--json", args.json]
+    return argv
 
 
 def _controller_bench_argv(scratch: str) -> list[str]:
@@ -139,35 +155,52 @@ def _case_options(args: argparse.Namespace):
                        max_iterations=args.max_iterations, steady_rtol=args.steady_rtol,
                        max_revs=args.max_revs, min_revs=args.min_revs,
                        confirm=args.confirm, progress=not args.no_progress,
-                       plots=not args.no_plots, csv=not args.no_csv)
+                       plots=not args.no_plots, csv=not args.no_csv,
+                       interface_mass=args.interface_mass)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from fmpy.fmi1 import FMICallException
 
+    from orchestrator.case.branching import run_branched_case
     from orchestrator.case.prepare import check_blades, check_mu
     from orchestrator.case.runner import run_case
+    from orchestrator.case.sweep import parse_controllers
     from orchestrator.errors import FmuCallError
 
     args.mu_value = check_mu(args.mu)
     check_blades(args.blades)
+    controllers = parse_controllers(args.controller)
     options = _case_options(args)
     try:
-        run_case(args.system, args.out, options)
+        if len(controllers) == 1:
+            run_case(args.system, args.out, options)
+        else:  # one baseline, every controller branched from its snapshot
+            if not Path(args.system).exists():
+                raise UserError(f"system file '{args.system}' does not exist (run `acsr build` "
+                                "first)")
+            result = run_branched_case(args.system, args.out, controllers, options,
+                                       strict=True)
+            return 1 if result["failed"] else 0
     except (FmuCallError, FMICallException) as exc:
         raise UserError(f"simulation failed: {exc}") from None
     return 0  # a run that did not converge says so in its report and summary.json
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from orchestrator.case.sweep import parse_controllers, parse_mu_list, run_sweep
+    from orchestrator.case.sweep import parse_blades, parse_controllers, parse_mu_list, run_sweep
+    from orchestrator.executors import check_executor
 
     mus = parse_mu_list(args.mu)
     controllers = parse_controllers(args.controller)
+    blades = parse_blades(args.blades)
+    check_executor(args.executor, args.jobs, args.scheduler)
     if not Path(args.system).is_file():
         raise UserError(f"system file '{args.system}' does not exist (run `acsr build` first)")
+    args.blades = blades[0]
     result = run_sweep(args.system, args.out, mus, controllers, jobs=args.jobs,
-                       options=_case_options(args))
+                       options=_case_options(args), blades=blades, executor=args.executor,
+                       scheduler=args.scheduler)
     return 1 if result["failed"] else 0
 
 
@@ -197,8 +230,13 @@ def _add_case_arguments(cmd: argparse.ArgumentParser) -> None:
                      choices=["auto", "jacobi", "gauss-seidel", "iterative"],
                      help="co-simulation algorithm (default iterative: the rotor/airframe loop "
                      "diverges with jacobi and gauss-seidel, see docs/running.md)")
-    cmd.add_argument("--accelerator", default="aitken", choices=["iqn-ils", "aitken"],
-                     help="iterative scheme's accelerator (default aitken)")
+    cmd.add_argument("--interface-mass", default=None, choices=["instantaneous", "rigid"],
+                     help="where the rotor/airframe interface is cut (default: as the system "
+                     "file binds the Rotor, rigid; see docs/interface.md)")
+    cmd.add_argument("--accelerator", default="newton",
+                     choices=["iqn-ils", "aitken", "newton"],
+                     help="iterative scheme's accelerator (default newton: fixed interface "
+                     "Jacobian, about 2 passes per step; see docs/orchestrator.md)")
     cmd.add_argument("--rtol", type=float, default=1e-4,
                      help="iterative scheme: relative interface tolerance (default 1e-4)")
     cmd.add_argument("--max-iterations", type=int, default=50,
@@ -217,14 +255,99 @@ def _add_case_arguments(cmd: argparse.ArgumentParser) -> None:
     cmd.add_argument("--no-csv", action="store_true", help="no time-series CSV")
 
 
+# --- acsr stability (issues 6/7: stability of the discrete co-simulation map) ---------------
+def _stability_controller(name: str, step_deg: float):
+    """The controller core of ``--controller``: None, the IMP as ``acsr build`` designs it, or
+    the design stored in a controller FMU."""
+    if name == "none":
+        return None
+    if name == "imp":
+        import tempfile as _tempfile
+
+        from fmus.controller import load_controller
+        from fmus.controller.fmu_adapter import DESIGN_FILE
+        from orchestrator.build.controllers import controller_spec
+
+        with _tempfile.TemporaryDirectory() as tmp:
+            spec = controller_spec("imp", work_dir=tmp)
+            return load_controller(spec.resource_files[DESIGN_FILE])
+    if name.endswith(".fmu"):
+        if not Path(name).is_file():
+            raise UserError(f"controller FMU '{name}' does not exist")
+        from orchestrator.case.verify import load_fmu_controller
+
+        return load_fmu_controller(name)
+    raise UserError(f"--controller {name!r} is not one of none, imp or a controller .fmu path")
+
+
+def _cmd_stability(args: argparse.Namespace) -> int:
+    from reference.discrete_cosim import check_step_deg
+    from reference.discrete_report import run_stability
+
+    if not (0.05 <= args.mu <= 0.45):
+        raise UserError(f"--mu {args.mu} is outside the valid range [0.05, 0.45]")
+    if not 1 <= args.newton_iterations <= 50:
+        raise UserError(f"--newton-iterations {args.newton_iterations} is outside the valid "
+                        "range 1..50")
+    check_step_deg(args.step_deg)
+    controller = _stability_controller(args.controller, args.step_deg)
+    run_stability(args.mu, args.split, args.algorithm, args.step_deg, controller,
+                  out=args.out, plots=not args.no_plots,
+                  newton_iterations=args.newton_iterations)
+    return 0
+
+
+def _add_stability_parser(sub) -> None:
+    cmd = sub.add_parser(
+        "stability", help="discrete co-simulation map vs Floquet (multipliers, exponents)",
+        description="Periodic orbit of the co-simulation's discrete map (core level, the FMUs' "
+        "doStep bit for bit), its multipliers over 2 pi/Nb and exponents, paired with the "
+        "continuous Floquet analysis of the same case; table, stability.csv, stability.png.")
+    cmd.add_argument("--mu", type=float, default=0.3, help="advance ratio, 0.05..0.45 "
+                     "(default 0.3)")
+    cmd.add_argument("--split", default="rigid", choices=["rigid", "instantaneous"],
+                     help="interface mass: rigid M_r (the case today) or instantaneous M_inst")
+    cmd.add_argument("--algorithm", default="jacobi",
+                     choices=["jacobi", "gauss-seidel", "iterative"],
+                     help="coupling scheme (default jacobi; gauss-seidel steps the Rotor first)")
+    cmd.add_argument("--step-deg", type=float, default=2.0,
+                     help="communication step [deg of azimuth] dividing 360/Nb (default 2)")
+    cmd.add_argument("--controller", default="none",
+                     help="none (default), imp (designed as acsr build does) or a controller "
+                     ".fmu; one step delayed")
+    cmd.add_argument("--out", default="out/stability", help="folder for stability.csv and "
+                     "stability.png (default out/stability)")
+    cmd.add_argument("--newton-iterations", type=int, default=30,
+                     help="iterative: interface corrections per step at most, 1..50 (default "
+                     "30: converged to 1e-11; 1: one Newton correction)")
+    cmd.add_argument("--no-plots", action="store_true", help="no PNG")
+    cmd.set_defaults(func=_cmd_stability)
+# --- end acsr stability ---------------------------------------------------------------------
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="acsr", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
     bench = sub.add_parser(
-        "bench", help="benchmark the physics cores and the master (wall time per unit)"
+        "bench", help="benchmark the physics cores, the master and the coupled case (`acsr "
+        "bench case`: real-time factor, per-FMU cost, master overhead, peak memory, libcosim)"
     )
     bench.add_argument("parts", nargs="*", help=f"any of {', '.join(BENCHMARKS)} (default all)")
+    case_bench = bench.add_argument_group("the coupled case (`acsr bench case`)")
+    case_bench.add_argument("--system", default="dist/acsr_bo105.ssp",
+                            help="helicopter system (default dist/acsr_bo105.ssp)")
+    case_bench.add_argument("--mu", type=float, default=0.3, help="advance ratio (default 0.3)")
+    case_bench.add_argument("--controller", default="imp", help="controller (default imp)")
+    case_bench.add_argument("--revs", type=int, default=2,
+                            help="timed revolutions per phase (default 2)")
+    case_bench.add_argument("--algorithm", default=None,
+                            choices=["jacobi", "gauss-seidel", "iterative"],
+                            help="master algorithm (default: the case's, as `acsr run`)")
+    case_bench.add_argument("--libcosim-steps", type=int, default=120,
+                            help="libcosim steps, the first 20 untimed (default 120)")
+    case_bench.add_argument("--no-libcosim", action="store_true", help="skip libcosim")
+    case_bench.add_argument("--json", default=None, help="also write the figures to FILE")
     bench.set_defaults(func=_cmd_bench)
 
     build_cmd = sub.add_parser("build", help="build every FMU of the reference case")
@@ -251,7 +374,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="Gauss-Seidel order, comma-separated component names")
     sim.add_argument("--extrapolation", type=int, default=0,
                      help="degree of the input extrapolation polynomial, 0..3 (default 0)")
-    sim.add_argument("--accelerator", default="iqn-ils", choices=["iqn-ils", "aitken"],
+    sim.add_argument("--accelerator", default="iqn-ils", choices=["iqn-ils", "aitken", "newton"],
                      help="iterative scheme: interface quasi-Newton or Aitken relaxation")
     sim.add_argument("--max-iterations", type=int, default=50,
                      help="iterative scheme: iterations per step (default 50)")
@@ -273,25 +396,44 @@ def build_parser() -> argparse.ArgumentParser:
         "run", help="one helicopter case to periodic steady state, baseline then controlled",
         description="Run the BO-105-like case: baseline (controller off) to periodic steady "
         "state, snapshot, controller engaged, steady state again; writes summary.json, "
-        "timeseries.csv and plots, prints the Nb/rev accelerations per station in g.")
+        "timeseries.csv and plots, prints the Nb/rev accelerations per station in g.  With "
+        "several controllers (--controller imp,acsr,hhc) the baseline runs once and each "
+        "controller branches from its snapshot: OUT/baseline/ and OUT/<controller>/, each "
+        "with its summary.json.")
     run.add_argument("--mu", type=float, default=0.3, help="advance ratio, 0..0.5 (default 0.3)")
     run.add_argument("--controller", default="imp",
-                     help="imp, acsr, hhc, none, or the path of a controller FMU (default imp)")
+                     help="imp, acsr, hhc, none, the path of a controller FMU, or a comma list "
+                     "of them (one baseline, each branched from it) (default imp)")
     run.add_argument("--out", default="out/run", help="results folder (default out/run)")
     _add_case_arguments(run)
     run.set_defaults(func=_cmd_run)
 
     sweep = sub.add_parser(
-        "sweep", help="many cases (advance ratios x controllers) in parallel processes",
-        description="Run every advance ratio with every controller, each case in its own "
-        "folder (written atomically); a rerun skips finished cases; failed cases are listed.")
+        "sweep", help="the paper's study: advance ratios x blades x controllers, in parallel",
+        conflict_handler="resolve",
+        description="Without options the paper's parametric study: mu = 0.1 ... 0.4 in steps "
+        "of 0.05, controllers none (baseline), acsr, imp, hhc, 4 and 5 blades.  One folder per "
+        "(mu, blades), OUT/mu0.300_nb4/, in which the baseline runs once and every controller "
+        "branches from its snapshot (baseline/, imp/, ... each with summary.json); written "
+        "atomically; a rerun skips finished cases; failed cases are listed.")
     sweep.add_argument("--mu", default="0.1:0.4:0.05",
                        help="START:STOP:STEP (inclusive) or a comma list (default 0.1:0.4:0.05)")
-    sweep.add_argument("--controller", default="none,imp,acsr",
-                       help="comma list of imp, acsr, hhc, none, *.fmu (default none,imp,acsr)")
+    sweep.add_argument("--controller", default="none,acsr,imp,hhc",
+                       help="comma list of imp, acsr, hhc, none, *.fmu (default "
+                       "none,acsr,imp,hhc)")
     sweep.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    sweep.add_argument("--executor", default="process", choices=["process", "dask"],
+                       help="where the cases run: local worker processes (default) or a Dask "
+                       "distributed cluster (needs the dask extra)")
+    sweep.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="Dask scheduler address, tcp://host:port (default with --executor "
+                       "dask: a local cluster of --jobs worker processes)")
     sweep.add_argument("--out", default="out/sweep", help="sweep folder (default out/sweep)")
     _add_case_arguments(sweep)
+    sweep.add_argument("--blades", default="4,5",
+                       help="comma list of blade counts (default 4,5); each needs controllers "
+                       "designed for it (a case whose controller was designed for another "
+                       "blade count fails with its reason)")
     sweep.set_defaults(func=_cmd_sweep)
 
     verify = sub.add_parser(
@@ -308,6 +450,12 @@ def build_parser() -> argparse.ArgumentParser:
     verify.add_argument("--out", default="out/verify", help="results folder (default out/verify)")
     _add_case_arguments(verify)
     verify.set_defaults(func=_cmd_verify)
+
+    # issue 8: `acsr report` and `acsr study` (orchestrator/report/commands.py)
+    from orchestrator.report.commands import add_report_commands
+
+    add_report_commands(sub)
+    _add_stability_parser(sub)  # issues 6/7: `acsr stability`
     return parser
 
 

@@ -11,11 +11,17 @@ the end of the step after stepping every FMU from the same saved state with ``u`
 - :class:`IqnIls`: interface quasi-Newton with an inverse Jacobian from a least-squares model
   (Degroote, Bathe and Vierendeels 2009), optionally reusing the secant pairs of the last few
   communication steps.
+- :class:`InterfaceNewton`: Newton's method on the interface with a fixed Jacobian of the
+  fixed-point map, estimated once by finite differences through get/set state (the master's
+  loop-gain Jacobian; interface-Jacobian-based co-simulation, Sicklinger et al. 2014).  For an
+  interface that is close to linear over the run, such as an acceleration-force loop whose
+  feed-through is an apparent mass, one correction per step converges it.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg as sla
 
 
 class Aitken:
@@ -110,10 +116,64 @@ class IqnIls:
         return (hs + w @ coef) * scale
 
 
-def make_accelerator(name: str, omega0: float = 0.5, reuse: int = 4) -> Aitken | IqnIls:
-    """Accelerator by name: ``"aitken"`` or ``"iqn-ils"``."""
+class InterfaceNewton:
+    """Newton's method on the interface fixed point with a fixed Jacobian.
+
+    With ``J = dH/du`` (the Jacobian of the fixed-point map over the unknowns, in their units),
+    every iteration solves ``(I - J) du = H(u) - u``.  ``J`` is set once per run by
+    :meth:`set_jacobian`; its LU factors are reused for every step.  Exact in one iteration for
+    a linear interface; the contraction per iteration is the relative error of ``J``.
+    """
+
+    name = "newton"
+
+    def __init__(self) -> None:
+        self._lu: tuple[np.ndarray, np.ndarray] | None = None
+        self.size = 0
+
+    def set_jacobian(self, jacobian: np.ndarray) -> None:
+        """Factor ``I - J`` for the run (``J``: square, over the unknowns).
+
+        Raises
+        ------
+        ValueError
+            When ``I - J`` is singular or ``J`` not finite: the interface has no unique
+            solution at the linearisation point.
+        """
+        jac = np.asarray(jacobian, dtype=float)
+        if jac.ndim != 2 or jac.shape[0] != jac.shape[1]:
+            raise ValueError(f"jacobian shape {jac.shape} is not square")
+        if not np.all(np.isfinite(jac)):
+            raise ValueError("jacobian has non-finite entries")
+        self.size = len(jac)
+        if self.size == 0:
+            self._lu = None
+            return
+        matrix = np.eye(self.size) - jac
+        if np.linalg.cond(matrix) > 1e12:
+            raise ValueError("I - J is singular (condition number > 1e12): the interface has "
+                             "no unique solution; use the aitken or iqn-ils accelerator")
+        self._lu = sla.lu_factor(matrix)
+
+    def start_step(self) -> None:
+        """Nothing to forget: the Jacobian is kept for the run."""
+
+    def next(self, u: np.ndarray, h: np.ndarray, scale: np.ndarray) -> np.ndarray:
+        """Newton update of ``u`` from its image ``h = H(u)`` (``scale`` is not needed)."""
+        if self._lu is None:
+            if self.size == 0:
+                return h
+            raise RuntimeError("InterfaceNewton.set_jacobian was not called")
+        return u + sla.lu_solve(self._lu, h - u)
+
+
+def make_accelerator(name: str, omega0: float = 0.5,
+                     reuse: int = 4) -> Aitken | IqnIls | InterfaceNewton:
+    """Accelerator by name: ``"aitken"``, ``"iqn-ils"`` or ``"newton"``."""
     if name == "aitken":
         return Aitken(omega0)
     if name == "iqn-ils":
         return IqnIls(omega0, reuse)
-    raise ValueError(f"accelerator = {name!r} is not one of 'aitken', 'iqn-ils'")
+    if name == "newton":
+        return InterfaceNewton()
+    raise ValueError(f"accelerator = {name!r} is not one of 'aitken', 'iqn-ils', 'newton'")

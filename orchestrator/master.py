@@ -23,25 +23,26 @@ between contiguous float64 vectors that the FMUs read and write through pointers
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time as _time
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .coupling import make_accelerator
+from .coupling import InterfaceNewton, make_accelerator
 from .errors import MasterError
 from .extrapolation import hold_weights
 from .loop_gain import LoopGain, estimate_loop_gain
 from .results import RunResult, RunStatistics
-from .ssp import SystemStructure, load_system
+from .ssp import Component, Connection, SystemStructure, check_system, load_system
 from .unit import FmuUnit
 
 ALGORITHMS = ("auto", "jacobi", "gauss-seidel", "iterative")
-ACCELERATORS = ("iqn-ils", "aitken")
+ACCELERATORS = ("iqn-ils", "aitken", "newton")
 
 
 def _stderr(message: str) -> None:
@@ -63,7 +64,9 @@ class MasterOptions:
     extrapolation
         Degree 0..3 of the input polynomial (0: plain hold of the latest value).
     accelerator
-        ``"iqn-ils"`` or ``"aitken"`` (iterative scheme).
+        ``"iqn-ils"``, ``"aitken"`` or ``"newton"`` (iterative scheme; ``"newton"`` uses the
+        interface Jacobian estimated by finite differences at the start of each run, fixed
+        for the run).
     max_iterations
         Iterations per step of the iterative scheme, >= 1.
     rtol, atol
@@ -91,7 +94,9 @@ class MasterOptions:
         Iterative scheme: components coupled explicitly (Jacobi-like) inside it: every
         connection into or out of them holds the value implied by the outputs at the step
         start and is not part of the fixed point (e.g. a discrete controller whose design
-        assumes a one-step loop delay); default none.
+        assumes a one-step loop delay); they step once per communication step, before the
+        iterations, and are never rolled back (the same result as re-stepping them with the
+        same held inputs in every iteration); default none.
     """
 
     step: float
@@ -145,12 +150,20 @@ class MasterOptions:
 
 @dataclass
 class Snapshot:
-    """Saved FMU states and interface vectors of a :class:`Master` at ``time`` [s]."""
+    """Saved FMU states and interface vectors of a :class:`Master` at ``time`` [s].
+
+    ``units`` are the FMU instances whose states were saved (a component replaced later by
+    :meth:`Master.replace_component` no longer matches), ``out_names`` / ``in_names`` the layout
+    of ``outputs`` / ``inputs``.
+    """
 
     time: float
     states: list | None
     outputs: np.ndarray
     inputs: np.ndarray
+    units: list = field(default_factory=list)
+    out_names: list[str] = field(default_factory=list)
+    in_names: list[str] = field(default_factory=list)
 
 
 class Master:
@@ -183,6 +196,7 @@ class Master:
         self.loop_gain: LoopGain | None = None
         self.algorithm = options.algorithm
         self.time = self.system.start_time
+        self._snapshots: list[Snapshot] = []
         try:
             self._layout()
         except BaseException:
@@ -516,8 +530,19 @@ class Master:
         # connections of explicit components keep their step-start values (not iterated)
         held = self.held_rows
         unknown = unknown[~held[unknown]]
+        if isinstance(accel, InterfaceNewton):
+            accel.set_jacobian(self._fixed_point_jacobian(unknown, serial))
+        # explicit components: all their inputs are held and their outputs feed held rows
+        # only, so they step once per communication step (before the iterations, in order)
+        # with the same result as re-stepping them in every iteration, and need no rollback
+        names = list(self.system.components)
+        explicit = {names.index(n) for n in (opts.explicit or [])}
+        once = [units[i] for i in self.order if i in explicit]
+        iterated = [units[i] for i in range(len(units)) if i not in explicit]
         sweep = []
         for i in (self.order if serial else range(len(units))):
+            if i in explicit:
+                continue
             a, b = self.in_slices[i]
             idx = a + np.flatnonzero(self.fresh_rows[a:b]) if serial else np.arange(0)
             idx = idx[~held[idx]]
@@ -539,12 +564,17 @@ class Master:
                 k = n // every
                 rec_t[k] = t
                 rec_y[k] = y
-            states = [unit.get_state(t) for unit in units]
+            for unit in once:
+                unit.set_inputs(t)
+                unit.do_step(t, h)
+                unit.get_outputs(t)
+                unit.steps += 1
+            states = [unit.get_state(t) for unit in iterated]
             accel.start_step()
             try:
                 for it in range(max_it):
                     if it:
-                        for unit, state in zip(units, states, strict=True):
+                        for unit, state in zip(iterated, states, strict=True):
                             unit.set_state(state, t)
                         stats.rollbacks += 1
                     for unit, idx, src_i, f_i, o_i in sweep:
@@ -574,7 +604,7 @@ class Master:
                 else:
                     stats.not_converged_steps += 1
             finally:
-                for unit, state in zip(units, states, strict=True):
+                for unit, state in zip(iterated, states, strict=True):
                     unit.free_state(state)
             stats.iterations_total += it + 1
             stats.iterations_max = max(stats.iterations_max, it + 1)
@@ -582,6 +612,33 @@ class Master:
             if n % every == 0:
                 rec_u[k] = u
         return residuals
+
+    def _fixed_point_jacobian(self, unknown: np.ndarray, serial: bool) -> np.ndarray:
+        """Jacobian of the iterative scheme's fixed-point map over ``unknown`` (Newton).
+
+        From the interface Jacobian ``J``: the loop-gain estimate's, made when the master
+        initialised, or estimated now by finite differences through get/set state if there is
+        none; kept for the master's life (one linearisation point: the start).  ``J`` itself
+        for the parallel sweep; for the serial sweep the inputs refreshed within the sweep
+        follow their sources, so the map is the Gauss-Seidel propagation ``(I - L)^-1 R``.
+        Held rows (explicit components) are not part of the map.
+        """
+        if self.loop_gain is None:
+            for unit in self.units:
+                unit.require_state("the Newton accelerator's interface Jacobian")
+            self.loop_gain = estimate_loop_gain(self)
+            self.log(self.loop_gain.describe(self.step))
+        jac = np.array(self.loop_gain.jacobian)
+        jac[self.held_rows, :] = 0.0
+        jac[:, self.held_rows] = 0.0
+        j_uu = jac[np.ix_(unknown, unknown)]
+        if not serial:
+            return j_uu
+        # fresh inputs follow the unknowns within the sweep: du_F = (I - J_FF)^-1 J_FU du_U
+        fresh = np.flatnonzero(self.fresh_rows & ~self.held_rows)
+        j_ff = jac[np.ix_(fresh, fresh)]
+        follow = np.linalg.solve(np.eye(len(fresh)) - j_ff, jac[np.ix_(fresh, unknown)])
+        return j_uu + jac[np.ix_(unknown, fresh)] @ follow
 
     # ------------------------------------------------------------ snapshots
 
@@ -595,24 +652,233 @@ class Master:
         for unit in self.units:
             unit.require_state("a snapshot")
         states = [unit.get_state(self.time) for unit in self.units]
-        return Snapshot(self.time, states, self.outputs.copy(), self.inputs.copy())
+        snap = Snapshot(self.time, states, self.outputs.copy(), self.inputs.copy(),
+                        list(self.units), list(self.out_names), list(self.in_names))
+        self._snapshots.append(snap)
+        return snap
 
-    def restore(self, snapshot: Snapshot) -> None:
-        """Return every FMU and the master to a snapshot taken by :meth:`snapshot`."""
+    def restore(self, snapshot: Snapshot, keep: Sequence[str] = ()) -> None:
+        """Return every FMU and the master to a snapshot taken by :meth:`snapshot`.
+
+        Parameters
+        ----------
+        snapshot
+            From :meth:`snapshot` of this master, not freed.
+        keep
+            Components whose FMU state is left as it is: those replaced since the snapshot,
+            about to be replaced again by :meth:`replace_component` (which brings the new
+            instance to the snapshot time).  Any other replaced component is an error.  The
+            master's interface vectors return to the snapshot's values for every component
+            (by name), kept ones included.
+        """
         if snapshot.states is None:
             raise MasterError("the snapshot was freed")
-        for unit, state in zip(self.units, snapshot.states, strict=True):
-            unit.set_state(state, snapshot.time)
-        self.outputs[:] = snapshot.outputs
-        self.inputs[:] = snapshot.inputs
+        keep = set(keep)
+        unknown = keep - set(self.system.components)
+        if unknown:
+            raise MasterError(f"keep = {sorted(unknown)[0]!r} is not a component of the system")
+        saved = {unit.name: (unit, state)
+                 for unit, state in zip(snapshot.units, snapshot.states, strict=True)}
+        for unit in self.units:
+            if unit.name in keep:
+                continue
+            old, state = saved.get(unit.name, (None, None))
+            if old is not unit or state is None:
+                raise MasterError(f"component '{unit.name}' was replaced after the snapshot; "
+                                  f"restore(snapshot, keep=['{unit.name}']) and replace it "
+                                  "again")
+        for unit in self.units:
+            if unit.name not in keep:
+                unit.set_state(saved[unit.name][1], snapshot.time)
+        if snapshot.out_names == self.out_names:
+            self.outputs[:] = snapshot.outputs
+        else:  # layout changed by a replacement: copy by name
+            old_out = dict(zip(snapshot.out_names, snapshot.outputs, strict=True))
+            for k, name in enumerate(self.out_names):
+                if name in old_out:
+                    self.outputs[k] = old_out[name]
+        self._copy_inputs(snapshot.in_names, snapshot.inputs)
         self.time = snapshot.time
+
+    def _copy_inputs(self, names: list[str], values: np.ndarray) -> None:
+        """Set the input vector from saved values by name; inputs without a saved value are
+        gathered from the current outputs (the iterative scheme's interface scales start from
+        the inputs, so keeping them keeps a continuation bit for bit)."""
+        if names == self.in_names:
+            self.inputs[:] = values
+            return
+        saved = dict(zip(names, values.tolist(), strict=True))
+        implied = np.empty_like(self.inputs)
+        self._gather(self.outputs, implied)
+        for k, name in enumerate(self.in_names):
+            self.inputs[k] = saved.get(name, implied[k])
 
     def free_snapshot(self, snapshot: Snapshot) -> None:
         """Release the FMU states of a snapshot."""
         if snapshot.states is not None:
-            for unit, state in zip(self.units, snapshot.states, strict=True):
-                unit.free_state(state)
+            for unit, state in zip(snapshot.units, snapshot.states, strict=True):
+                if state is not None:
+                    unit.free_state(state)
             snapshot.states = None
+        if snapshot in self._snapshots:
+            self._snapshots.remove(snapshot)
+
+    # ---------------------------------------------------------- replacement
+
+    def replace_component(self, name: str, component: Component,
+                          connections: Sequence[Connection] | None = None,
+                          replay: RunResult | None = None, replay_rtol: float = 0.0) -> None:
+        """Swap one component for a fresh instance of another FMU, keeping the wiring.
+
+        The old instance is terminated and freed (its states in live snapshots are released
+        first); the new one is instantiated with ``component``'s bound parameters and
+        initialised, the interface vectors re-laid out, and the other FMUs keep their state.
+
+        Parameters
+        ----------
+        name
+            The component to replace.
+        component
+            Its replacement (from a checked system, e.g. ``load_system(...).components[name]``;
+            renamed to ``name`` if needed).
+        connections
+            When given, replace every connection into or out of ``name`` by these (each must
+            start or end at ``name``); default: the current connections are kept.
+        replay
+            Recorded signals from the start of the run to now (the rows of ``Master.run``
+            results concatenated, step starts only, each row's held inputs and outputs),
+            including the replaced component's connected outputs and the sources of its
+            inputs.  The new instance is then initialised at the first row's time and stepped
+            through the recorded inputs (through a connection that is unchanged: the recorded
+            held input; through a new one: the connection applied to the recorded source
+            output at the step start, what a component stepped first or coupled explicitly
+            receives) up to the current time.  Its connected outputs must reproduce the recorded
+            ones at every step (to ``replay_rtol`` of each channel's largest magnitude):
+            then the rest of the system evolved exactly as if the new component had been
+            there from the start, and the replacement is exact; otherwise MasterError.
+            Default (None): the new instance starts at the current time.
+        replay_rtol
+            Relative tolerance of the replay check [-] (0: bit for bit).
+
+        Raises
+        ------
+        MasterError, SystemDescriptionError
+            Unknown component, a connector the new FMU lacks, a replay that does not end at
+            the current time or does not reproduce the recorded outputs.
+        """
+        self.initialize()
+        if name not in self.system.components:
+            raise MasterError(f"replace_component: {name!r} is not a component of the system: "
+                              f"{','.join(self.system.components)}")
+        if component.name != name:
+            component = dataclasses.replace(component, name=name)
+        cons = list(self.system.connections)
+        if connections is not None:
+            bad = [c for c in connections if name not in (c.start_element, c.end_element)]
+            if bad:
+                raise MasterError(f"replace_component: connection {bad[0].label()} neither "
+                                  f"starts nor ends at {name!r}")
+            cons = [c for c in cons if name not in (c.start_element, c.end_element)]
+            cons += list(connections)
+        components = dict(self.system.components)
+        components[name] = component
+        trial = dataclasses.replace(self.system, components=components, connections=cons,
+                                    _workdir=None)
+        check_system(trial)  # the new FMU has every connector the wiring needs
+        old_cons = {(c.end_element, c.end_connector): c for c in self.system.connections}
+        k = list(components).index(name)
+        old_unit = self.units[k]
+        for snap in self._snapshots:  # the old instance's saved states die with it
+            for j, unit in enumerate(snap.units):
+                if unit is old_unit and snap.states is not None and snap.states[j] is not None:
+                    unit.free_state(snap.states[j])
+                    snap.states[j] = None
+        old_out = dict(zip(self.out_names, self.outputs.tolist(), strict=True))
+        old_in_names, old_in = list(self.in_names), self.inputs.copy()
+        old_unit.close()
+        workdir = self.system._workdir
+        self.system = dataclasses.replace(self.system, components=components, connections=cons,
+                                          _workdir=workdir)
+        self._layout()
+        index = {n: i for i, n in enumerate(self.out_names)}
+        for name_k, value in old_out.items():
+            if not name_k.startswith(name + ".") and name_k in index:
+                self.outputs[index[name_k]] = value
+        unit = FmuUnit(component)
+        self.units[k] = unit
+        for j, u in enumerate(self.units):
+            if j != k:
+                u.bind(self._in_vrs[j], self.inputs, self.in_slices[j][0], self._out_vrs[j],
+                       self.outputs, self.out_slices[j][0])
+        start = self.time if replay is None else float(replay.time[0])
+        unit.instantiate(start, None)
+        unit.bind(self._in_vrs[k], self.inputs, self.in_slices[k][0], self._out_vrs[k],
+                  self.outputs, self.out_slices[k][0])
+        if self.algorithm == "iterative":
+            unit.require_state("iterative coupling")
+        unit.get_outputs(start)
+        self._copy_inputs(old_in_names, old_in)
+        if replay is not None:
+            self._replay(k, replay, old_cons, old_out, replay_rtol)
+
+    def _replay(self, k: int, replay: RunResult, old_cons: dict, old_out: dict,
+                rtol: float) -> None:
+        """Step unit ``k`` through the recorded inputs and check its outputs (see
+        :meth:`replace_component`)."""
+        unit, h = self.units[k], self.step
+        n = len(replay.time)
+        if n < 1 or abs(replay.time[0] + n * h - self.time) > 1e-9 * max(abs(self.time), h):
+            raise MasterError(f"replace_component: the replay ({n} rows from t = "
+                              f"{replay.time[0] if n else float('nan'):g} s at {h:g} s) does not "
+                              f"end at the current time {self.time:g} s")
+        column = {nm: i for i, nm in enumerate(replay.names)}
+        a, b = self.in_slices[k]
+        cols = np.empty((n, b - a))
+        for j, in_name in enumerate(self.in_names[a:b]):
+            comp, var = in_name.split(".", 1)
+            row = a + j
+            src_name = self.out_names[self.src[row]]
+            old = old_cons.get((comp, var))
+            same = (old is not None and f"{old.start_element}.{old.start_connector}" == src_name
+                    and old.factor == self.factor[row] and old.offset == self.offset[row])
+            if same and in_name in column:
+                cols[:, j] = replay.values[:, column[in_name]]
+            elif src_name in column:
+                cols[:, j] = (replay.values[:, column[src_name]] * self.factor[row]
+                              + self.offset[row])
+            else:
+                raise MasterError(f"replace_component: the replay records neither {in_name} nor "
+                                  f"its source {src_name}")
+        oa, ob = self.out_slices[k]
+        fed = np.unique(self.src[(self.src >= oa) & (self.src < ob)])  # connected outputs
+        fed_names = [self.out_names[i] for i in fed]
+        missing = [nm for nm in fed_names if nm not in column or nm not in old_out]
+        if missing:
+            raise MasterError(f"replace_component: the replay does not record {missing[0]}")
+        # outputs after step r: the recorded row r + 1; after the last step: the old instance's
+        # current outputs
+        expected = np.vstack([replay.values[1:, [column[nm] for nm in fed_names]],
+                              np.array([[old_out[nm] for nm in fed_names]])])
+        got = np.empty_like(expected)
+        t0 = float(replay.time[0])
+        for r in range(n):
+            t = t0 + r * h
+            self.inputs[a:b] = cols[r]
+            unit.set_inputs(t)
+            unit.do_step(t, h)
+            unit.get_outputs(t)
+            unit.steps += 1
+            if len(fed):
+                got[r] = self.outputs[fed]
+        if len(fed):
+            scale = np.max(np.abs(expected), axis=0)
+            bad = np.abs(got - expected) > rtol * scale
+            if np.any(bad):
+                r, c = np.argwhere(bad)[0]
+                raise MasterError(
+                    f"replace_component: the replay of {unit.name} is not exact: its output "
+                    f"{self.out_names[fed[c]]} is {got[r, c]:.9g} after the step from t = "
+                    f"{t0 + r * h:.9g} s, the recorded value {expected[r, c]:.9g}")
 
     # ------------------------------------------------------------- tear-down
 

@@ -65,6 +65,9 @@ class ControlSpec:
     R : array, optional
         (4, 4) control weight [unit of G^H W G]; default ``1e-3 trace(G_d^H W G_d)/4 I`` for
         ``"sensors"`` (as ``fmus.controller.regulation_problem``), unused for leg forces.
+        It may be complex: the steady-state condition of a sampled-data controller, written in
+        the continuous-time phasors this solver uses, has a complex matrix of ``U`` (the hold,
+        the loop delay and the sampling of the outputs; ``orchestrator.case.verify``).
     design_transfer : array, optional
         Complex (p, 4) design plant ``G_d(i omega_d)`` actuators -> sensors [sensor unit / N];
         default the fuselage model's own continuous transfer at Nb Omega.
@@ -107,7 +110,10 @@ class ControlSpec:
             r = (np.zeros((4, 4)) if self.regulated == "leg_forces" else
                  1e-3 * float(np.real(np.trace(gd.conj().T @ w @ gd))) / 4.0 * np.eye(4))
         else:
-            r = np.asarray(self.R, dtype=float)
+            r = np.asarray(self.R)
+            r = r.astype(complex) if np.iscomplexobj(r) else r.astype(float)
+            if not np.all(np.isfinite(r)):
+                raise ReferenceInputError("R has non-finite entries; valid: finite numbers")
         if r.shape != (4, 4):
             raise ReferenceInputError(f"R has shape {r.shape}; valid (4, 4)")
         return ControlSpec(self.regulated, self.sensors, w, r, gd)
@@ -184,8 +190,8 @@ class CoupledSolution:
     periodic : PeriodicSolution
         Blade-1 modal response.
     hub_load_coefficients : np.ndarray
-        (2N_f+1, 6) hub loads passed to the fuselage (``F_blades + M_r a_hub``) as
-        ``[c0, a1, b1, ...]`` of Nb/rev [N, N m].
+        (2N_f+1, 6) hub loads passed to the fuselage (``F_blades + M_a a_hub``, ``M_a`` the
+        case's interface mass) as ``[c0, a1, b1, ...]`` of Nb/rev [N, N m].
     blade_load_coefficients : np.ndarray
         (2N_f+1, 6) the blades' own hub loads (before the interface-mass term) [N, N m].
     actuator_phasors : np.ndarray
@@ -210,6 +216,10 @@ class CoupledSolution:
         The solver's unknown vector (for warm starts).
     nb_omega : float
         Blade-passage circular frequency ``Nb Omega`` [rad/s].
+    contract_load_coefficients : np.ndarray or None
+        (2N_f+1, 6) the contract hub loads ``F_blades + M_r a_hub`` with the blades' rigid-body
+        mass (the Rotor FMU's ``loads.*``; independent of the interface mass) [N, N m]; None:
+        ``hub_load_coefficients``.
     """
 
     mu: float
@@ -232,6 +242,7 @@ class CoupledSolution:
     solve_time_s: float
     unknowns: np.ndarray = field(repr=False, default=None)  # type: ignore[assignment]
     nb_omega: float = 0.0
+    contract_load_coefficients: np.ndarray | None = field(repr=False, default=None)
 
     # ---------------------------------------------------------------- accessors
     def output_phasor(self, name: str, harmonic: int = 1) -> complex:
@@ -247,8 +258,10 @@ class CoupledSolution:
 
     @property
     def hub_loads_nbrev(self) -> np.ndarray:
-        """(6,) Nb/rev amplitudes of the hub loads passed to the fuselage [N, N m]."""
-        c = self.hub_load_coefficients
+        """(6,) Nb/rev amplitudes of the contract hub loads ``F_blades + M_r a_hub`` [N, N m]
+        (the summary's ``hub_loads_nbrev``; independent of the interface-mass split)."""
+        c = (self.hub_load_coefficients if self.contract_load_coefficients is None
+             else self.contract_load_coefficients)
         return np.hypot(c[1], c[2])
 
     @property
@@ -358,7 +371,8 @@ def solve_coupled(mu: float | None = None, *, case: ReferenceCase | None = None,
     while n_pts <= 2 * opt.n_fuselage_harmonics * params.Nb:
         n_pts += params.Nb
     fixed = iso.trim_vector if opt.trim == "fixed" else None
-    prob = CoupledProblem(model, params, FlightCondition, harm, nh, n_pts, fixed, spec)
+    prob = CoupledProblem(model, params, FlightCondition, harm, nh, n_pts, fixed, spec,
+                          interface_mass=case.interface_mass)
 
     if initial is not None and initial.unknowns is not None and initial.options == opt \
             and initial.unknowns.size == prob.size:
@@ -409,6 +423,7 @@ def solve_coupled(mu: float | None = None, *, case: ReferenceCase | None = None,
         tip_psi=tip_psi, tip_response=model.tip_response(q), residual_norm=norm,
         evaluations=counter["n"], solve_time_s=time.perf_counter() - t0, unknowns=x,
         nb_omega=params.Nb * params.Omega,
+        contract_load_coefficients=blade_loads + accel @ np.asarray(model.interface_mass).T,
     )
     return sol
 

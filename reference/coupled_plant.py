@@ -53,7 +53,7 @@ def coupled_actuator_transfer(case, baseline: CoupledSolution, channels: Sequenc
         n_pts += params.Nb
     fixed = case.isolated.trim_vector if opt.trim == "fixed" else None
     prob = CoupledProblem(case.model, params, FlightCondition, harm, opt.n_harmonics, n_pts,
-                          fixed, spec)
+                          fixed, spec, interface_mass=case.interface_mass)
     n_free = prob.size - 8
     x_b = prob.pack(baseline.periodic.coefficients, baseline.trim_vector,
                     baseline.hub_load_coefficients, np.zeros((2, 4)))

@@ -7,8 +7,8 @@ Unknowns ``x`` (all scaled to order one):
 * ``t`` -- the trim vector ``(lambda, theta0, theta1c, theta1s, alphaR, phiS)`` (propulsive
   trim of the coupled system only);
 * ``f`` -- Fourier coefficients of the hub loads the fuselage receives (the Rotor FMU's output
-  ``F_blades + M_r a_hub``) at 0 and k Nb/rev, k = 1..N_f, over ``W`` (forces) and ``W R``
-  (moments);
+  ``F_blades + M_a a_hub``, ``M_a`` the interface mass) at 0 and k Nb/rev, k = 1..N_f, over
+  ``W`` (forces) and ``W R`` (moments);
 * ``u`` -- cosine and sine amplitudes of the four actuator forces at omega_d = Nb Omega, over
   ``W`` (controlled case only).
 
@@ -22,7 +22,7 @@ Equations:
   ``BladeModel.residual`` on N collocation azimuths (N a multiple of Nb), with the hub
   kinematics of the fuselage response at each azimuth;
 * hub equilibrium (Eqs. 17-18): ``f`` equals the k Nb/rev coefficients of
-  ``sum_blades root_loads + M_r a_hub``.  With identical blades and an Nb/rev-periodic hub, blade
+  ``sum_blades root_loads + M_a a_hub``.  With identical blades and an Nb/rev-periodic hub, blade
   k's loads are blade 1's shifted by ``2 pi (k-1) / Nb``, so the k Nb/rev coefficients of the sum
   are Nb times those of blade 1 (exact on the grid);
 * propulsive trim (``fmus.rotor.trim``: force and moment balance, Glauert inflow) on the mean of
@@ -81,10 +81,15 @@ class CoupledProblem:
         system (the fuselage's trim balance then cancels the coupled mean loads exactly).
     control : ControlSpec or None
         Regulated channels (None: actuators off).
+    interface_mass : np.ndarray or None
+        (6, 6) interface mass the fuselage's hub node carries, added back to the blades' hub
+        loads [kg, kg m, kg m^2] (``ReferenceCase.interface_mass``); None: the blades'
+        rigid-body ``model.interface_mass``.
     """
 
     def __init__(self, model, params, flight_factory, harmonics: FuselageHarmonics,
-                 n_harmonics: int, n_points: int, fixed_trim: np.ndarray | None, control=None):
+                 n_harmonics: int, n_points: int, fixed_trim: np.ndarray | None, control=None,
+                 interface_mass: np.ndarray | None = None):
         self.model = model
         self.params = params
         self.flight_factory = flight_factory
@@ -112,7 +117,8 @@ class CoupledProblem:
         self.i_act = [harmonics.inputs.index(n) for n in ACTUATOR_INPUTS]
         self.i_loads = [harmonics.inputs.index(n) for n in
                         ("hub.Fx", "hub.Fy", "hub.Fz", "hub.Mx", "hub.My", "hub.Mz")]
-        self.mass_r = np.asarray(model.interface_mass, dtype=float)
+        self.mass_r = np.asarray(model.interface_mass if interface_mass is None
+                                 else interface_mass, dtype=float)
         self.n_b = self.n_dof * self.n_coef
         self.n_t = 0 if self.fixed_trim is not None else 6
         self.n_f = 6 * (2 * self.nf + 1)

@@ -7,7 +7,7 @@ the rotor core's own residual and root loads (:mod:`.linearization`) and the fus
 
 * blade k: ``M dq_k'' + R_q dq_k + R_q' dq_k' + R_h dh = 0`` at azimuth ``psi + 2 pi (k-1)/Nb``;
 * hub loads to the fuselage: ``dF = sum_k (L_q dq_k + L_q' dq_k' + L_q'' dq_k'' + L_h dh)
-  + M_r da_hub`` (the Rotor FMU's output);
+  + M_a da_hub`` (the Rotor FMU's output);
 * hub kinematics ``dh = C_h dx + D_h dF`` (an algebraic loop, linear, solved exactly at every
   azimuth), fuselage ``dx' = (A dx + B_F dF) / Omega``.
 
@@ -181,7 +181,7 @@ class _LinearisedCoupledSystem:
         self.nbq = nb * nd
         self.n = 2 * self.nbq + self.nx
         self.mr = np.zeros((6, 18))
-        self.mr[:, 12:18] = model.interface_mass
+        self.mr[:, 12:18] = case.interface_mass
         self.g_q = -np.einsum("ab,pbc->pac", minv, jac.r_q)
         self.g_qd = -np.einsum("ab,pbc->pac", minv, jac.r_qd)
         self.g_h = -np.einsum("ab,pbc->pac", minv, jac.r_h)

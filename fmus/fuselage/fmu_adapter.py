@@ -97,8 +97,11 @@ def default_trim_loads() -> np.ndarray:
 def default_interface_mass() -> np.ndarray:
     """Reference rotor interface mass (four rigid blades), (6, 6) [kg, kg m, kg m^2].
 
-    The instantaneous interface mass (:func:`.airframe.reference_instantaneous_interface_mass`)
-    is not the default yet: see docs/interface.md, "Instantaneous interface mass".
+    What the Rotor FMU outputs in ``imass.*`` by default (its ``interface_mass = 2``, the
+    rigid-body M_r).  The instantaneous M_inst
+    (:func:`.airframe.reference_instantaneous_interface_mass`, the Rotor's ``interface_mass =
+    1``) gives the same physics (the damping and the suspension do not depend on the interface
+    mass, docs/fuselage.md "Damping") but no stable coupling scheme (docs/interface.md).
     """
     return np.asarray(reference_interface_mass(), dtype=float)
 
@@ -282,9 +285,9 @@ class FuselageAdapter(AcsrSlave):
             unit = "kg" if i < 3 and j < 3 else "kg.m2" if i >= 3 and j >= 3 else "kg.m"
             self.declare_real(name, causality="parameter", start=float(mass[i, j]), unit=unit,
                               min=-1e5, max=1e5,
-                              description=f"rotor interface mass M_r[{i + 1},{j + 1}] at the hub"
-                              + " (bound from the Rotor's output; "
-                              "symmetric, positive semi-definite)")
+                              description=f"rotor interface mass M_a[{i + 1},{j + 1}] at the hub"
+                              + " (bound from the Rotor's imass.*; default the reference "
+                              "rotor's rigid-body M_r; symmetric, positive semi-definite)")
         self.declare_real("exc.amplitude", causality="parameter", variability="tunable",
                           start=0.0, unit="N", min=0.0, max=1e6,
                           description="excitation amplitude added to input exc.component "

@@ -27,6 +27,7 @@ from . import reference as ref
 from .airframe import AirframeModel, build_airframe
 from .assembly import FEModel
 from .constraints import ConstrainedSystem
+from .damping import DampingReference, build_damping_reference
 from .mode_description import describe_mode
 from .state_space import (
     HUB_OUTPUTS,
@@ -191,6 +192,10 @@ class FuselageModel:
         (n_full, m) full-DOF shapes of the whole basis (with the residual vectors).
     u_trim : numpy.ndarray
         (10,) trim input.
+    damping_reference : DampingReference or None
+        The airframe with the full rotor's rigid-body mass at the hub, on which the structural
+        damping and the suspension are defined (:mod:`.damping`); the same for every interface
+        mass, so that the coupled physics does not depend on where the interface is cut.
     """
 
     fe: FEModel
@@ -213,6 +218,7 @@ class FuselageModel:
     output_perturbation: np.ndarray = field(repr=False, default=None)  # type: ignore[assignment]
     basis_shapes_full: np.ndarray = field(repr=False, default=None)  # type: ignore[assignment]
     u_trim: np.ndarray = field(repr=False, default=None)  # type: ignore[assignment]
+    damping_reference: DampingReference | None = field(repr=False, default=None)
 
     def frequency_response(self, omega, inputs=None, outputs=None) -> np.ndarray:
         """Complex frequency response of the reduced model (see
@@ -296,6 +302,12 @@ def build_reference_fuselage(options: FuselageOptions | None = None) -> Fuselage
                               residual_loads=res_loads)
     phi_full = np.asarray(T @ basis.shapes)
     n_keep = basis.n_rigid + basis.n_elastic
+    hub_unit = np.zeros((n_full, 6))
+    hub_unit[hub_dofs, np.arange(6)] = 1.0
+    damping_ref = build_damping_reference(
+        K_r, M_r, np.asarray(T.T @ hub_unit), af.interface_mass, full_rotor_mass_matrix(af),
+        basis, rigid_r, n_elastic=n_el, f_cut_hz=DEFAULT_CUTOFF_NBREV * opt.nb_rev_hz,
+        residual_loads=res_loads)
 
     rows, direct, kinds, pert = _output_rows(af, n_full, len(INPUTS))
     model = FuselageModel(
@@ -305,6 +317,7 @@ def build_reference_fuselage(options: FuselageOptions | None = None) -> Fuselage
         load_patterns=F, balance_load=f_bal, balance_alpha=alpha,
         output_rows=rows, output_direct=direct, output_kinds=tuple(kinds),
         output_perturbation=pert, basis_shapes_full=phi_full, u_trim=u_trim,
+        damping_reference=damping_ref,
     )
     model.state_space = _state_space(model, suspended=True)
     return model
@@ -314,24 +327,13 @@ def full_rotor_mass_matrix(af: AirframeModel) -> np.ndarray:
     """Rigid-body mass matrix of the full rotor at the hub, (6, 6) [kg, kg m^2].
 
     The reference rotor's rigid interface mass scaled to ``af.rotor_mass`` (translations and
-    inertias alike: blades of the reference radius).
+    inertias alike: blades of the reference radius).  The structural damping and the suspension
+    are defined on the airframe with this mass at the hub (:mod:`.damping`).
     """
     from .airframe import reference_interface_mass
 
     rigid = reference_interface_mass()
     return rigid * (af.rotor_mass / rigid[0, 0])
-
-
-def _full_mass_ratio(model: FuselageModel) -> np.ndarray:
-    """Per basis vector: modal mass with the full rotor mass at the hub over that with the
-    interface mass the hub node carries [-] (1 when the interface mass is the rigid one)."""
-    af = model.airframe
-    phi = model.basis_shapes_full
-    hub = np.arange(6 * af.hub, 6 * af.hub + 6)
-    delta = full_rotor_mass_matrix(af) - af.interface_mass
-    modal_mass = np.einsum("ik,ik->k", phi, model.M_full @ phi)
-    extra = np.einsum("ik,ij,jk->k", phi[hub], delta, phi[hub])
-    return 1.0 + extra / modal_mass
 
 
 def _state_space(model: FuselageModel, suspended: bool) -> StateSpaceModel:
@@ -341,15 +343,25 @@ def _state_space(model: FuselageModel, suspended: bool) -> StateSpaceModel:
     zeta = np.full(omega.size, opt.modal_damping)
     rigid = np.array([k == "rigid" for k in basis.kind])
     maxwell = None
-    if suspended:
-        # the suspension (the pilot's trim control) acts on the whole helicopter: its
-        # stiffness and damping are those of the rigid-body modes with the full rotor mass
-        # at the hub, not with the (smaller) interface mass the hub node carries
-        ratio = _full_mass_ratio(model)[rigid]
-        omega[rigid] = 2.0 * np.pi * opt.suspension_frequency_hz * np.sqrt(ratio)
-        zeta[rigid] = opt.suspension_damping * np.sqrt(ratio)
-        if opt.suspension_corner_hz is not None:
-            maxwell = (rigid, 2.0 * np.pi * opt.suspension_corner_hz)
+    damping = suspension = None
+    ref = model.damping_reference
+    ws = 2.0 * np.pi * opt.suspension_frequency_hz
+    wc = None if opt.suspension_corner_hz is None else 2.0 * np.pi * opt.suspension_corner_hz
+    if ref is not None and not ref.is_model:
+        # damping and suspension defined on the airframe with the full rotor mass at the hub,
+        # projected on this model's basis (full matrices, docs/fuselage.md "Damping")
+        damping = ref.modal_damping_matrix(opt.modal_damping, basis.shapes)
+        omega[rigid] = 0.0
+        zeta[:] = 0.0
+        if suspended:
+            suspension = (ref.suspension_map(basis.shapes), ws, opt.suspension_damping, wc)
+    elif suspended:
+        # the model IS the reference airframe: diagonal modal damping, the suspension on its
+        # own (mass-orthonormal) rigid-body modes
+        omega[rigid] = ws
+        zeta[rigid] = opt.suspension_damping
+        if wc is not None:
+            maxwell = (rigid, wc)
     else:
         omega[rigid] = 0.0
         zeta[rigid] = 0.0
@@ -359,6 +371,7 @@ def _state_space(model: FuselageModel, suspended: bool) -> StateSpaceModel:
     return modal_state_space(
         omega, zeta, gamma, e_modal, disp_rows, model.output_direct, model.output_kinds,
         model.u_trim, INPUTS, OUTPUTS, model.output_perturbation, maxwell=maxwell,
+        damping=damping, suspension=suspension,
     )
 
 

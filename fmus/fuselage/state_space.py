@@ -162,6 +162,9 @@ def modal_state_space(
     names_out: Sequence[str],
     perturbation: np.ndarray,
     maxwell: tuple[np.ndarray, float] | None = None,
+    *,
+    damping: np.ndarray | None = None,
+    suspension: tuple[np.ndarray, float, float, float | None] | None = None,
 ) -> StateSpaceModel:
     """Assemble the state-space model from modal data.
 
@@ -194,6 +197,17 @@ def modal_state_space(
         Maxwell element (dashpot ``2 zeta omega`` in series with a spring
         ``2 zeta omega omega_c``, corner ``omega_c`` [rad/s]); one extra state per such mode,
         the dashpot end ``s`` with ``s' = omega_c (q - s)``.  ``None``: plain viscous damping.
+    damping : numpy.ndarray or None
+        (m, m) full modal damping matrix [1/s] replacing ``diag(2 zeta omega)`` (a damping
+        defined on another basis and projected on this one, :mod:`.damping`).
+    suspension : tuple or None
+        ``(G, w_s, zeta_s, omega_c)``: a suspension acting on the coordinates ``r = G q``
+        (``G`` (k, m)), stiffness ``w_s^2`` [1/s^2] and dashpot ``2 zeta_s w_s`` [1/s] per
+        unit of ``r``, the dashpot through a Maxwell spring of corner ``omega_c`` [rad/s]
+        (one state per row of ``G``, ``s' = omega_c (G q - s)``) or plain (``None``).  The
+        general form of the per-mode suspension (``omega``, ``zeta`` and ``maxwell`` of the
+        suspended modes, equal to ``G = [I 0]``); with it, ``maxwell`` must be None and the
+        rigid modes' ``omega`` zero.
 
     Notes
     -----
@@ -202,15 +216,38 @@ def modal_state_space(
     m = omega.size
     nu = gamma.shape[1]
     cvis = 2.0 * zeta * omega
+    if suspension is not None and maxwell is not None:
+        raise StateSpaceError("give either maxwell or suspension, not both")
     mask = np.zeros(m, dtype=bool) if maxwell is None else np.asarray(maxwell[0], dtype=bool)
     k = int(mask.sum())
     idx = np.flatnonzero(mask)
+    g_s = None
+    if suspension is not None:
+        g_s = np.asarray(suspension[0], dtype=float)
+        ws, zs, wcs = float(suspension[1]), float(suspension[2]), suspension[3]
+        k = g_s.shape[0] if wcs is not None else 0
     n = 2 * m + k
     A = np.zeros((n, n))
     A[:m, m:2 * m] = np.eye(m)
     A[m:2 * m, :m] = -np.diag(omega**2)
-    A[m:2 * m, m:2 * m] = -np.diag(np.where(mask, 0.0, cvis))
-    if k:
+    if damping is not None:
+        A[m:2 * m, m:2 * m] = -np.asarray(damping, dtype=float)
+    else:
+        A[m:2 * m, m:2 * m] = -np.diag(np.where(mask, 0.0, cvis))
+    if g_s is not None:
+        gtg = g_s.T @ g_s
+        A[m:2 * m, :m] -= ws**2 * gtg
+        if wcs is None:
+            A[m:2 * m, m:2 * m] -= 2.0 * zs * ws * gtg
+        else:
+            wc = float(wcs)
+            km = 2.0 * zs * ws * wc
+            j = 2 * m + np.arange(k)
+            A[m:2 * m, :m] -= km * gtg
+            A[m:2 * m, j] += km * g_s.T
+            A[j, :m] = wc * g_s
+            A[j, j] = -wc
+    elif k:
         wc = float(maxwell[1])  # type: ignore[index]
         km = cvis[idx] * wc  # series spring per unit modal mass
         A[m + idx, idx] -= km
@@ -236,8 +273,12 @@ def modal_state_space(
     # static equilibrium: omega^2 q0 = gamma u_trim + e (rigid modes without suspension: the
     # balance makes the right-hand side vanish, q0 = 0); dashpot ends rest at s0 = q0
     rhs = gamma @ u_trim + e_modal
-    q0 = np.where(omega > 0.0, rhs / np.where(omega > 0.0, omega**2, 1.0), 0.0)
-    x0 = np.concatenate([q0, np.zeros(m), q0[idx]])
+    if g_s is not None:
+        # coupled static equilibrium (the suspension map couples the modes): A x0 = -(B u + e)
+        x0 = np.linalg.solve(A, -(B @ np.asarray(u_trim, dtype=float) + e))
+    else:
+        q0 = np.where(omega > 0.0, rhs / np.where(omega > 0.0, omega**2, 1.0), 0.0)
+        x0 = np.concatenate([q0, np.zeros(m), q0[idx]])
     pert = np.asarray(perturbation, dtype=bool)
     y_eq = C @ x0 + D @ u_trim + y_off
     y_off[pert] -= y_eq[pert]

@@ -2,9 +2,12 @@
 
 :func:`direct_frequency_response` solves the complete constraint-reduced finite-element model
 (about 940 DOF, no modal truncation) directly at one frequency, with the same damping as the
-reduced model: a modal damping matrix built from ALL free-free modes of the full model,
-``C = M Phi diag(2 zeta omega_j) Phi^T M`` (the exact full-model counterpart of modal damping;
-rigid-body modes undamped, or suspended like the reduced model).
+reduced model: a modal damping matrix built from ALL free-free modes of the full reference
+airframe (the full rotor's rigid-body mass at the hub, :mod:`.damping`),
+``C = M_ref Phi diag(2 zeta omega_j) Phi^T M_ref`` (the exact full-model counterpart of modal
+damping; rigid-body modes undamped, or suspended like the reduced model on the reference
+rigid-body coordinates).  For a model whose hub carries the full rotor mass, ``M_ref`` is its
+own mass matrix.
 """
 
 from __future__ import annotations
@@ -16,11 +19,16 @@ from .model import FuselageModel
 from .state_space import INPUTS, OUTPUTS
 
 
+def _reference_mass(model: FuselageModel) -> np.ndarray:
+    ref = model.damping_reference
+    return model.system.M_r.toarray() if ref is None else np.asarray(ref.mass)
+
+
 def full_modes(model: FuselageModel) -> tuple[np.ndarray, np.ndarray]:
-    """All eigenpairs of the constraint-reduced model (dense), ``omega^2`` ascending."""
+    """All eigenpairs of the constraint-reduced reference airframe (dense), ``omega^2``
+    ascending (the model itself when its hub carries the full rotor mass)."""
     K = model.system.K_r.toarray()
-    M = model.system.M_r.toarray()
-    return sla.eigh(K, M)
+    return sla.eigh(K, _reference_mass(model))
 
 
 def direct_frequency_response(
@@ -55,16 +63,18 @@ def direct_frequency_response(
     opt = model.options
     K = model.system.K_r.toarray()
     M = model.system.M_r.toarray()
+    M_ref = _reference_mass(model)
     T = model.system.T
     w2, phi = full_modes(model) if modes is None else modes
     w = np.sqrt(np.maximum(w2, 0.0))
     zeta = np.full(w.size, opt.modal_damping)
-    rigid_shapes = model.basis.shapes[:, :6]
+    ref = model.damping_reference
+    rigid_shapes = (model.basis.shapes if ref is None else ref.basis.shapes)[:, :6]
     Keff = K.copy()
     if suspended:
         # same suspension law as the reduced model (Maxwell dashpot when a corner is given)
         ws = 2.0 * np.pi * opt.suspension_frequency_hz
-        MR = M @ rigid_shapes
+        MR = M_ref @ rigid_shapes
         cs = 2.0 * opt.suspension_damping * ws
         if opt.suspension_corner_hz is not None:
             wc = 2.0 * np.pi * opt.suspension_corner_hz
@@ -75,7 +85,7 @@ def direct_frequency_response(
         C_rigid = 0.0
     c = 2.0 * zeta * w
     c[:6] = 0.0  # the six rigid-body modes of the full solution
-    Mphi = M @ phi
+    Mphi = M_ref @ phi
     C = (Mphi * c) @ Mphi.T + C_rigid
     iu = [INPUTS.index(n) for n in inputs] if inputs is not None else list(range(len(INPUTS)))
     iy = [OUTPUTS.index(n) for n in outputs] if outputs is not None else list(range(len(OUTPUTS)))

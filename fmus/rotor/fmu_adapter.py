@@ -9,8 +9,16 @@ A thin translation layer on :class:`fmus.fmi.slave.AcsrSlave`; no physics here:
   periodic solution when ``trim`` is false) and starts a
   :class:`.time_domain.RotorSimulator` on the periodic solution at ``psi = 0``;
 * :meth:`RotorAdapter.step` advances the simulator by the communication step with the hub
-  kinematics held over the step (zero-order hold) and publishes the contract hub loads
-  ``F_blades + M_r a_hub``, the azimuth and the blade-1 tip response.
+  kinematics held over the step (zero-order hold) and publishes the interface hub loads
+  ``hub.* = F_blades + M_a a_hub``, the contract hub loads ``loads.* = F_blades + M_r a_hub``,
+  the azimuth and the blade-1 tip response.
+
+Interface mass (parameter ``interface_mass``, docs/interface.md): the matrix ``M_a`` the Rotor
+adds back to ``hub.*`` and outputs in ``imass.*`` for the Fuselage's hub node: 1 the blades'
+instantaneous apparent mass ``M_inst`` (weak one-step loop, but every coupling scheme is
+unstable at practical steps: a multi-step instability of the held coupling), 2 (default) their
+rigid-body mass ``M_r`` (strong one-step loop, stable with the iterative scheme).  The coupled
+physics does not depend on it.
 
 Communication step versus the core's internal step: the simulator integrates with RK4 at a
 fixed azimuth step of at most ``max_step_deg`` (default 2 deg); a communication step of
@@ -43,6 +51,8 @@ __all__ = [
     "HUB_INPUTS",
     "HUB_OUTPUTS",
     "IMASS_OUTPUTS",
+    "INTERFACE_MASSES",
+    "CONTRACT_LOAD_OUTPUTS",
     "INTEGER_PARAMETERS",
     "REAL_PARAMETERS",
     "RotorAdapter",
@@ -106,25 +116,35 @@ _HUB_MEANING = ("displacement", "displacement", "displacement", "rotation", "rot
 HUB_INPUTS: tuple[tuple[str, str, float, str], ...] = tuple(
     (f"hub.{n}", u, 0.0, f"hub {m}, component {n[-1]}, frame H (perturbation about trim)")
     for n, u, m in zip(_HUB_NAMES, _HUB_UNITS, _HUB_MEANING, strict=True))
-#: Outputs: contract hub loads F_blades + M_r a_hub (loads the blades exert on the hub, in H).
+#: Outputs: interface hub loads F_blades + M_a a_hub (M_a = imass.*), frame H.
 HUB_OUTPUTS: tuple[tuple[str, str, str], ...] = tuple(
     (f"hub.{n}", u, f"hub {'force' if n[0] == 'F' else 'moment'} {n[1]} on the hub, "
-     "F_blades + M_r a_hub, frame H")
+     "F_blades + M_a a_hub with the interface mass M_a = imass.*, frame H")
     for n, u in zip(("Fx", "Fy", "Fz", "Mx", "My", "Mz"), ("N",) * 3 + ("N.m",) * 3,
                     strict=True))
+#: Outputs: contract hub loads F_blades + M_r a_hub (independent of the interface mass).
+CONTRACT_LOAD_OUTPUTS: tuple[tuple[str, str, str], ...] = tuple(
+    (f"loads.{n}", u, f"hub {'force' if n[0] == 'F' else 'moment'} {n[1]} on the hub with "
+     "the blades' rigid-body mass added back, F_blades + M_r a_hub (the contract hub loads, "
+     "whatever interface_mass), frame H")
+    for n, u in zip(("Fx", "Fy", "Fz", "Mx", "My", "Mz"), ("N",) * 3 + ("N.m",) * 3,
+                    strict=True))
+#: Values of the ``interface_mass`` parameter -> RotorSimulator ``add_back``.
+INTERFACE_MASSES: dict[int, str] = {1: "instantaneous", 2: "rigid"}
 #: Outputs: revolution-mean blades' own hub loads in trim.
 TRIM_LOAD_OUTPUTS: tuple[tuple[str, str, str], ...] = tuple(
     (f"trim.{n}", u, f"revolution-mean blades' hub {'force' if n[0] == 'F' else 'moment'} "
      f"{n[2]} in trim, frame H")
     for n, u in zip(("F0x", "F0y", "F0z", "M0x", "M0y", "M0z"), ("N",) * 3 + ("N.m",) * 3,
                     strict=True))
-#: Outputs: interface mass M_r, row-major, imass.mIJ = M_r[I-1, J-1].
+#: Outputs: interface mass M_a, row-major, imass.mIJ = M_a[I-1, J-1] (M_inst or M_r).
 IMASS_OUTPUTS: tuple[tuple[str, str | None, str], ...] = tuple(
     (f"imass.m{i + 1}{j + 1}",
      # translation-rotation couplings are kg m (zero for undeformed blades in the hub plane)
      "kg" if i < 3 and j < 3 else "kg.m2" if i >= 3 and j >= 3 else "kg.m",
-     f"blades' rigid-body interface mass about the hub, row {i + 1} column {j + 1} "
-     "(order x y z rx ry rz)")
+     f"interface mass M_a about the hub added back to hub.* (interface_mass 1: the blades' "
+     f"instantaneous apparent mass M_inst, 2: their rigid-body mass M_r), row {i + 1} "
+     f"column {j + 1} (order x y z rx ry rz)")
     for i in range(6) for j in range(6))
 _TRIM_CONTROLS: tuple[tuple[str, str, str], ...] = (
     ("trim.theta0", "rad", "collective pitch of the periodic solution"),
@@ -134,7 +154,9 @@ _TRIM_CONTROLS: tuple[tuple[str, str, str], ...] = (
     ("trim.phiS", "rad", "roll, > 0 right side down (0 with fixed controls)"),
     ("trim.lambda", "1", "total inflow ratio, > 0 down through the disk"),
 )
-_IMASS_PARAMETERS = ("Nb", "R", "sigma", "lock", "lift_slope", "lock_air_density", "km_nd")
+_IMASS_PARAMETERS = ("Nb", "R", "sigma", "lock", "lift_slope", "lock_air_density", "km_nd",
+                     "rho_air", "EIflap_nd", "EIlag_nd", "GJ_nd", "n_flap", "n_lag",
+                     "n_torsion", "interface_mass")
 
 
 def _range(name: str) -> tuple[float | None, float | None]:
@@ -195,6 +217,12 @@ class RotorAdapter(AcsrSlave):
                              description="propulsive trim at initialisation (true) or fixed "
                                          "controls theta0, theta1c, theta1s, alphaR (false)")
         physics.append("trim")
+        self.declare_integer("interface_mass", causality="parameter", start=2, min=1, max=2,
+                             description="interface mass added back to hub.* and output in "
+                                         "imass.*: 1 the blades' instantaneous apparent mass "
+                                         "M_inst, 2 their rigid-body mass M_r (default; "
+                                         "docs/interface.md)")
+        physics.append("interface_mass")
         self.declare_real("max_step_deg", causality="parameter", start=2.0, unit="1",
                           min=0.01, max=10.0,
                           description="largest azimuth step of the core's RK4 integrator "
@@ -218,6 +246,8 @@ class RotorAdapter(AcsrSlave):
                            causality="output", depends_on=physics, feedthrough=())
         self.declare_table("imass", [(n, u, 0.0, d) for n, u, d in IMASS_OUTPUTS],
                            causality="output", depends_on=_IMASS_PARAMETERS, feedthrough=())
+        self.declare_table("loads_out", [(n, u, 0.0, d) for n, u, d in CONTRACT_LOAD_OUTPUTS],
+                           causality="output", depends_on=physics, feedthrough=())
 
     # ------------------------------------------------------------------ life cycle
     def rotor_parameters(self) -> RotorParameters:
@@ -234,8 +264,10 @@ class RotorAdapter(AcsrSlave):
         try:
             model = BladeModel(params)
             result = trim_rotor(params, model)
-            sim = RotorSimulator.from_periodic(model, result.flight, result.periodic, 0.0,
-                                               max_step_deg=float(self.values["max_step_deg"]))
+            sim = RotorSimulator.from_periodic(
+                model, result.flight, result.periodic, 0.0,
+                max_step_deg=float(self.values["max_step_deg"]),
+                add_back=INTERFACE_MASSES[int(self.values["interface_mass"])])
         except ValueError:
             raise
         except Exception as exc:  # noqa: BLE001 - a fatal status would abort some hosts
@@ -245,12 +277,13 @@ class RotorAdapter(AcsrSlave):
         self.trim_controls[:] = (result.theta0, result.theta1c, result.theta1s, result.alphaR,
                                  result.phiS, result.inflow)
         self.trim_loads[:] = result.mean_hub_loads
-        self.imass[:] = model.interface_mass.reshape(-1)
+        self.imass[:] = sim.add_back_mass.reshape(-1)
         self._publish()
 
     def _publish(self) -> None:
         sim = self.sim
         self.hub_out[:] = sim.hub_loads
+        self.loads_out[:] = sim.rigid_hub_loads
         self.tip[:] = sim.tip_response()
         self.values["psi"] = sim.psi
 

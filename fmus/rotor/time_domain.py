@@ -22,7 +22,6 @@ hub vector switch the reuse off.  Without numba the plain numpy path is used.
 
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass
 
@@ -65,11 +64,12 @@ class RotorSimulator:
         (Nb, n_dof) initial modal coordinates and d/dpsi rates of blades 1..Nb [-].
     max_step_deg : float
         Largest azimuth step of the integrator [deg] (default 2).
-    add_back : str
+    add_back : str or np.ndarray
         Interface mass added back to the blades' hub loads: ``"rigid"`` (default,
-        ``BladeModel.interface_mass`` M_r, the original contract) or ``"instantaneous"``
-        (``BladeModel.instantaneous_interface_mass`` M_inst, what the Rotor FMU uses: the
-        one-step feedthrough ``dF_out/da_hub`` is then close to zero).
+        ``BladeModel.interface_mass`` M_r, the original contract), ``"instantaneous"``
+        (``BladeModel.instantaneous_interface_mass`` M_inst, the Rotor FMU's default: the
+        one-step feedthrough ``dF_out/da_hub`` is then close to zero) or any (6, 6) symmetric
+        matrix [kg, kg m, kg m^2] (the fuselage's hub node must carry the same).
 
     Attributes
     ----------
@@ -97,13 +97,22 @@ class RotorSimulator:
                 f"max_step_deg = {max_step_deg} is outside the valid range [0.01, 10]")
         if not math.isfinite(float(psi0)):
             raise RotorInputError(f"psi0 = {psi0} is not finite; valid range (-inf, inf)")
-        if add_back == "rigid":
+        if isinstance(add_back, str) and add_back == "rigid":
             self.add_back_mass = np.array(model.interface_mass, dtype=float)
-        elif add_back == "instantaneous":
+        elif isinstance(add_back, str) and add_back == "instantaneous":
             self.add_back_mass = np.array(model.instantaneous_interface_mass, dtype=float)
+        elif not isinstance(add_back, str):
+            mass = np.array(add_back, dtype=float)
+            if mass.shape != (6, 6) or not np.all(np.isfinite(mass)) or not np.allclose(
+                    mass, mass.T, rtol=0.0, atol=1e-9 * max(1.0, float(np.abs(mass).max()))):
+                raise RotorInputError(f"add_back has shape {mass.shape}; valid: 'rigid', "
+                                      "'instantaneous' or a finite symmetric (6, 6) matrix")
+            self.add_back_mass = np.ascontiguousarray(mass)
+            add_back = "matrix"
         else:
             raise RotorInputError(
-                f"add_back = {add_back!r} is not one of 'rigid', 'instantaneous'")
+                f"add_back = {add_back!r} is not one of 'rigid', 'instantaneous' or a (6, 6) "
+                "matrix")
         self.add_back = add_back
         nb, n = model.params.Nb, model.n_dof
         self.model = model
@@ -221,6 +230,13 @@ class RotorSimulator:
 
     # ------------------------------------------------------------------ outputs / state
     @property
+    def rigid_hub_loads(self) -> np.ndarray:
+        """(6,) ``blade_hub_loads + M_r @ a_hub`` with the blades' rigid-body mass
+        ``model.interface_mass`` and the held hub acceleration [N, N m]: the contract hub loads
+        of docs/interface.md whatever ``add_back`` (equal to ``hub_loads`` for ``"rigid"``)."""
+        return self.blade_hub_loads + self.model.interface_mass @ self._hub[12:18]
+
+    @property
     def q(self) -> np.ndarray:
         """(Nb, n_dof) modal coordinates of blades 1..Nb [-] (a copy)."""
         return self._q.copy()
@@ -246,7 +262,7 @@ class RotorSimulator:
         """Restore a state from :meth:`get_state` (copied again, so it can be reused)."""
         if not isinstance(state, SimulatorState):
             raise RotorInputError("state must come from RotorSimulator.get_state()")
-        s = copy.deepcopy(state)
+        s = state  # every array is copied below, so the state can be restored again
         nb, n = self.model.params.Nb, self.model.n_dof
         if s.q.shape != (nb, n) or s.qd.shape != (nb, n):
             raise RotorInputError(f"state arrays have shape {s.q.shape}; valid: ({nb}, {n})")
@@ -254,10 +270,10 @@ class RotorSimulator:
         if np.shape(s.qdd) != (nb, n) or np.shape(s.hub) != (18,):
             raise RotorInputError(f"state arrays qdd, hub have shapes {np.shape(s.qdd)}, "
                                   f"{np.shape(s.hub)}; valid: ({nb}, {n}), (18,)")
-        self._q = np.ascontiguousarray(s.q, dtype=float)
-        self._qd = np.ascontiguousarray(s.qd, dtype=float)
-        self._qdd = np.ascontiguousarray(s.qdd, dtype=float)
-        self.blade_hub_loads = s.blade_hub_loads
-        self.hub_loads = s.hub_loads
-        self._hub = np.ascontiguousarray(s.hub, dtype=float)
+        self._q = np.array(s.q, dtype=float, order="C")
+        self._qd = np.array(s.qd, dtype=float, order="C")
+        self._qdd = np.array(s.qdd, dtype=float, order="C")
+        self.blade_hub_loads = np.array(s.blade_hub_loads, dtype=float)
+        self.hub_loads = np.array(s.hub_loads, dtype=float)
+        self._hub = np.array(s.hub, dtype=float, order="C")
         self._reuse_k1 = False

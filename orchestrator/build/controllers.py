@@ -49,13 +49,14 @@ from fmus.controller import (
     CommonParameters,
     Controller,
     DesignPlant,
+    RegulationProblem,
     design_controller,
     from_statespace,
     regulation_problem,
     save_controller,
 )
 from fmus.controller.fmu_adapter import DEFAULT_STEPS, DESIGN_FILE, INFO_FILE, REFERENCE_DT
-from fmus.controller.regulation import DEFAULT_RELATIVE_R, LEG_FORCES
+from fmus.controller.regulation import ACTUATORS, DEFAULT_RELATIVE_R, LEG_FORCES
 from fmus.fmi.builder import BuildResult, FmuSpec, build_fmu
 from fmus.fmi.model_description import Experiment
 
@@ -79,6 +80,10 @@ __all__ = [
     "sensor_unit",
     "step_costs",
     "transfer_hash",
+    "NB5_SUFFIX",
+    "STATION_VARIANTS",
+    "station_sensors",
+    "variant_specs",
 ]
 
 #: controller package folder (copied into each FMU under a unique name)
@@ -381,14 +386,18 @@ def controller_spec(kind: str, *, regulated: str = "sensors",
                     "design_omega": coupled.omega_d}
     else:
         plant = design_plant(**fuselage_options)
-    probe = regulation_problem(plant, regulated=regulated, sensors=sensors, common=common,
-                               delay=delay, target=target, R=0.0, **transfer)
-    G = probe.effective_matrix()
-    m = len(probe.actuators)
-    scale = float(np.real(np.trace(G.conj().T @ probe.W @ G))) / m
-    problem = regulation_problem(plant, regulated=regulated, sensors=sensors, common=common,
-                                 delay=delay, target=target,
-                                 R=float(R_relative) * scale * np.eye(m), **transfer)
+    if len(sensors) < len(ACTUATORS):
+        problem = _underdetermined_problem(plant, sensors, common, delay, target,
+                                           float(R_relative), transfer)
+    else:
+        probe = regulation_problem(plant, regulated=regulated, sensors=sensors, common=common,
+                                   delay=delay, target=target, R=0.0, **transfer)
+        G = probe.effective_matrix()
+        m = len(probe.actuators)
+        scale = float(np.real(np.trace(G.conj().T @ probe.W @ G))) / m
+        problem = regulation_problem(plant, regulated=regulated, sensors=sensors, common=common,
+                                     delay=delay, target=target,
+                                     R=float(R_relative) * scale * np.eye(m), **transfer)
     ctrl = design_controller(kind, problem, **design_options)
     name = model_name or _KIND_CLASS[kind] + ("LegForces" if regulated == "leg_forces" else "")
     from fmus.controller.storage import read_provenance
@@ -442,6 +451,33 @@ def controller_spec(kind: str, *, regulated: str = "sensors",
     )
 
 
+def _underdetermined_problem(plant: DesignPlant, sensors: Sequence[str],
+                             common: CommonParameters, delay: int, target: str,
+                             R_relative: float, transfer: dict[str, Any]) -> RegulationProblem:
+    """Regulation problem with fewer regulated channels than the four actuators.
+
+    :func:`fmus.controller.regulation_problem` refuses ``p < m`` (``G^H W G`` is then singular);
+    with a positive control weight ``R = R_relative trace(G^H W G)/m I`` the weighted
+    least-squares solution ``(G^H W G + R)^-1 G^H W`` is unique.  The problem is assembled
+    here exactly as that factory does (sub-plant, minimal realisation, ``W = I``) and checked
+    by :meth:`RegulationProblem.gains`.
+    """
+    if not R_relative > 0.0:
+        raise ValueError(f"R_relative = {R_relative} is outside the valid range (0, inf) for "
+                         f"{len(sensors)} regulated channels and {len(ACTUATORS)} actuators "
+                         "(R > 0 makes the solution unique)")
+    sub = plant.select(ACTUATORS, tuple(sensors)).minimal()
+    p, m = len(sensors), len(ACTUATORS)
+    W = np.eye(p)
+    probe = RegulationProblem(sub, plant.model_hash(), tuple(sensors), ACTUATORS, W,
+                              np.zeros((m, m)), common, delay, target, **transfer)
+    G = probe.effective_matrix()
+    scale = float(np.real(np.trace(G.conj().T @ W @ G))) / m
+    problem = dataclasses.replace(probe, R=R_relative * scale * np.eye(m))
+    problem.gains()  # raises if G^H W G + R is singular
+    return problem
+
+
 def fmu_specs(regulated: str = "sensors", work_dir: str | Path | None = None,
               **kwargs: Any) -> list[FmuSpec]:
     """The three controller FMUs of one choice of regulated channels.
@@ -454,6 +490,68 @@ def fmu_specs(regulated: str = "sensors", work_dir: str | Path | None = None,
     work = Path(work_dir) if work_dir else Path(tempfile.mkdtemp(prefix="acsr_ctrl_"))
     return [controller_spec(kind, regulated=regulated, work_dir=work, **kwargs)
             for kind in ("imp", "acsr", "hhc")]
+
+
+#: model-name suffix of the 5-blade designs (``ImpController_nb5`` ...)
+NB5_SUFFIX = "_nb5"
+#: sensor-station variants of IMP (paper Figs. 13/14): station -> model name
+STATION_VARIANTS: dict[str, str] = {"midcabin": "ImpControllerMidcabin",
+                                    "rearcabin": "ImpControllerRearcabin"}
+
+
+def station_sensors(station: str) -> tuple[str, ...]:
+    """The three acceleration channels ``<station>.ax .ay .az`` of one airframe station."""
+    if station not in STATION_VARIANTS:
+        raise ValueError(f"station = {station!r} is outside the valid set "
+                         f"{', '.join(STATION_VARIANTS)}")
+    return tuple(f"{station}.{axis}" for axis in ("ax", "ay", "az"))
+
+
+def variant_specs(work_dir: str | Path | None = None, *, blades: Sequence[int] = (5,),
+                  stations: Sequence[str] = tuple(STATION_VARIANTS),
+                  **kwargs: Any) -> list[FmuSpec]:
+    """The controller variants of the paper study (issue 8), all on the coupled transfer.
+
+    * ``ImpController_nb5``, ``AcsrController_nb5``, ``HhcController_nb5`` (one per entry of
+      ``blades``, suffix ``_nb<Nb>``): the nine cabin channels, designed at ``Nb``/rev on the
+      ``Nb``-blade coupled transfer ``G_c`` (``coupled_design(n_blades=Nb)``), ``Nb`` in their
+      common parameters; the plant hash is that of the ``Nb``-blade case's fuselage.
+    * ``ImpControllerMidcabin``, ``ImpControllerRearcabin``: 4 blades, IMP regulating the three
+      accelerations of one station only (paper Figs. 13/14).  Three channels for four
+      actuators: the regulation problem alone has a one-parameter family of exact solutions;
+      the control weight ``R = R_relative trace(G^H W G)/4 I`` with ``R_relative = 1e-3``
+      (:data:`fmus.controller.regulation.DEFAULT_RELATIVE_R`, the default of the nine-channel
+      designs) makes it unique (close to the least-force exact solution).  Recorded in the
+      FMU's ``controller.json`` (``R_relative``, ``sensors``) and provenance.
+
+    Parameters
+    ----------
+    work_dir : path, optional
+        Scratch folder of the resources.
+    blades : sequence of int
+        Blade counts of the multi-blade designs (each 2..8, not 4: the 4-blade designs are
+        :func:`fmu_specs`).
+    stations : sequence of str
+        Stations of the single-station IMP variants (keys of :data:`STATION_VARIANTS`).
+    **kwargs
+        Further :func:`controller_spec` keywords (e.g. ``mu``).
+    """
+    work = Path(work_dir) if work_dir else Path(tempfile.mkdtemp(prefix="acsr_ctrl_"))
+    specs = []
+    for nb in blades:
+        if int(nb) != nb or not 2 <= nb <= 8 or nb == 4:
+            raise ValueError(f"blades = {nb} is outside the valid range 2..8 without 4 (the "
+                             "4-blade designs are fmu_specs())")
+        common = CommonParameters(Nb=int(nb), dt=REFERENCE_DT, force_limit=DEFAULT_FORCE_LIMIT)
+        for kind in ("imp", "acsr", "hhc"):
+            specs.append(controller_spec(kind, common=common, work_dir=work,
+                                         model_name=f"{_KIND_CLASS[kind]}_nb{int(nb)}",
+                                         **kwargs))
+    for station in stations:
+        specs.append(controller_spec("imp", sensors=station_sensors(station), work_dir=work,
+                                     model_name=STATION_VARIANTS[station],
+                                     R_relative=DEFAULT_RELATIVE_R, **kwargs))
+    return specs
 
 
 def build_user_controller(sys: Any, sensors: Sequence[str], out: str | Path, *,

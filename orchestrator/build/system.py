@@ -17,6 +17,9 @@ values, so libcosim and ecos run the archive unchanged, at the reference mu.
 
 from __future__ import annotations
 
+import argparse
+import time
+from collections.abc import Sequence
 from pathlib import Path
 
 from orchestrator.case.controller_record import read_controller_record
@@ -43,6 +46,15 @@ DEFAULT_CONTROLLER = "ImpController.fmu"
 REFERENCE_STEP = 2.0 * 3.141592653589793 / 44.4 / 180.0
 #: DefaultExperiment stop time: 10 revolutions [s].
 REFERENCE_STOP = 10 * 180 * REFERENCE_STEP
+
+
+def system_file(blades: int = REFERENCE_NB) -> str:
+    """File name of the helicopter system of ``blades`` blades in the build folder
+    (:func:`orchestrator.case.controllers.system_file`): ``acsr_bo105.ssp`` for 4 blades,
+    ``acsr_bo105_nb5.ssp`` for 5 (written by :func:`build_variants`)."""
+    from orchestrator.case.controllers import system_file as _system_file
+
+    return _system_file(blades)
 
 
 def write_system(out: str | Path = "dist", controller: str = DEFAULT_CONTROLLER,
@@ -92,3 +104,67 @@ def write_system(out: str | Path = "dist", controller: str = DEFAULT_CONTROLLER,
     finally:
         draft.unlink(missing_ok=True)
     return path
+
+
+def build_variants(out: str | Path = "dist", blades: Sequence[int] = (5,),
+                   verbose: bool = True) -> list[Path]:
+    """Build the controller variants of the paper study and the other blade counts' systems.
+
+    Builds :func:`orchestrator.build.controllers.variant_specs` (``ImpController_nb5``,
+    ``AcsrController_nb5``, ``HhcController_nb5``, ``ImpControllerMidcabin``,
+    ``ImpControllerRearcabin``) into ``out`` and writes ``out/acsr_bo105_nb5.ssp``
+    (:func:`system_file`; Rotor and Fuselage bound ``Nb = 5``, Controller
+    ``ImpController_nb5.fmu``, the 5-blade rotor's trim and interface mass bound into the
+    Fuselage).  ``Rotor.fmu`` and ``Fuselage.fmu`` must already be in ``out`` (``acsr build``).
+
+    Returns
+    -------
+    list of Path
+        The FMUs and system files written.
+    """
+    from fmus.fmi.builder import build_fmu
+    from orchestrator.build.controllers import variant_specs
+    from orchestrator.case.controllers import controller_file
+
+    out = Path(out)
+    for name in ("Rotor.fmu", "Fuselage.fmu"):
+        if not (out / name).is_file():
+            raise ValueError(f"out = '{out}': {name} is missing (run `acsr build --out {out}` "
+                             "first)")
+    t0 = time.perf_counter()
+    specs = variant_specs(blades=blades)
+    if verbose:
+        print(f"  designed {len(specs)} controller variants in {time.perf_counter() - t0:.1f} s",
+              flush=True)
+    written = []
+    for spec in specs:
+        t1 = time.perf_counter()
+        written.append(Path(build_fmu(spec, out).path))
+        if verbose:
+            print(f"  built {written[-1]} ({time.perf_counter() - t1:.1f} s)", flush=True)
+    for nb in blades:
+        t1 = time.perf_counter()
+        path = write_system(out, controller=controller_file("imp", int(nb)), nb=int(nb),
+                            path=out / system_file(nb))
+        written.append(path)
+        if verbose:
+            print(f"  wrote {path} (rotor trimmed at Nb = {int(nb)}, "
+                  f"{time.perf_counter() - t1:.1f} s)", flush=True)
+    return written
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m orchestrator.build.system [--out dist]``: the variants of
+    :func:`build_variants` (after ``acsr build``)."""
+    parser = argparse.ArgumentParser(description="controller variants (5 blades, single "
+                                     "sensor station) and the 5-blade system file")
+    parser.add_argument("--out", default="dist")
+    args = parser.parse_args(argv)
+    t0 = time.perf_counter()
+    paths = build_variants(args.out)
+    print(f"{len(paths)} files in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

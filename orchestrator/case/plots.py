@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .description import FUSELAGE, N_ACTUATORS, ROTOR, STATIONS
-from .summary import AXES, G0
+from .description import FUSELAGE, N_ACTUATORS, STATIONS
+from .summary import AXES, G0, contract_load_name
 
 
 def plot_time_histories(phases: Mapping[str, Mapping[str, np.ndarray]], path: str | Path,
@@ -58,8 +58,9 @@ def plot_loads_and_forces(phases: Mapping[str, Mapping[str, np.ndarray]], path: 
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
-    panels = [[f"{ROTOR}.hub.Fx", f"{ROTOR}.hub.Fy", f"{ROTOR}.hub.Fz"],
-              [f"{ROTOR}.hub.Mx", f"{ROTOR}.hub.My", f"{ROTOR}.hub.Mz"],
+    first = next(iter(phases.values()))
+    loads = [contract_load_name(f"hub.{n}", first) for n in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")]
+    panels = [loads[:3], loads[3:],
               [f"{FUSELAGE}.act.u{i}" for i in range(1, N_ACTUATORS + 1)],
               [f"{FUSELAGE}.act.d{i}" for i in range(1, N_ACTUATORS + 1)]]
     labels = ["hub force - mean [N]", "hub moment - mean [N m]", "actuator force [N]",

@@ -111,7 +111,8 @@ def resolve_controller(name: str, system: SystemStructure, system_path: Path
 
 
 def write_case_system(system_path: str | Path, out: str | Path, mu: float, blades: int,
-                      controller: str, step: float) -> tuple[Path, ResolvedController, dict]:
+                      controller: str, step: float, rotor_values: dict | None = None
+                      ) -> tuple[Path, ResolvedController, dict]:
     """Check everything, trim the rotor, write the case SSP.
 
     Parameters
@@ -128,6 +129,9 @@ def write_case_system(system_path: str | Path, out: str | Path, mu: float, blade
         See :func:`resolve_controller`.
     step : float
         Communication step [s] (bound as the controller's design step ``dt``).
+    rotor_values : dict, optional
+        Further Rotor parameter values bound in the case (e.g. ``{"interface_mass": 2}``),
+        applied to its initialisation here too.
 
     Returns
     -------
@@ -142,13 +146,14 @@ def write_case_system(system_path: str | Path, out: str | Path, mu: float, blade
     system = load_system(path)
     try:
         resolved = resolve_controller(controller, system, path)
-        trim = rotor_initial_outputs(system.components[ROTOR], {"mu": mu, "Nb": blades})
+        rotor_bound = {"mu": mu, "Nb": blades, **(rotor_values or {})}
+        trim = rotor_initial_outputs(system.components[ROTOR], rotor_bound)
         specs = []
         for comp in system.components.values():
             values = {k: v.value for k, v in comp.parameters.items()}
             fmu = comp.fmu_path
             if comp.name == ROTOR:
-                values.update({"mu": mu, "Nb": blades})
+                values.update(rotor_bound)
             elif comp.name == FUSELAGE:
                 values["Nb"] = blades
                 values.update({n: trim[n] for n in (*TRIM_LOADS, *IMASS)})

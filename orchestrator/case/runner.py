@@ -22,24 +22,36 @@ import os
 import sys
 import tempfile
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from orchestrator.master import Master, MasterOptions
-from orchestrator.ssp import load_system
+from orchestrator.results import RunResult, RunStatistics
+from orchestrator.ssp import load_system, rewrite_ssp
 
 from .description import CONTROLLER, ROTOR, TRIM_CONTROLS
 from .errors import CaseError
 from .harmonics import harmonic_phasors
 from .plots import plot_loads_and_forces, plot_nbrev_amplitudes, plot_time_histories
-from .prepare import check_blades, check_mu, write_case_system
+from .prepare import CONTROLLERS, check_blades, check_mu, write_case_system
 from .steady_state import ConvergenceMonitor
 from .summary import accel_table, monitored_channels, phase_block
 
 #: Steps per revolution of the reference communication step (2 deg of azimuth).
 STEPS_PER_REV = 180
+
+
+#: ``CaseOptions.interface_mass`` -> the Rotor FMU's ``interface_mass`` parameter value
+INTERFACE_MASS_FLAGS: dict[str, int] = {"instantaneous": 1, "rigid": 2}
+
+
+def rotor_interface_values(options: CaseOptions) -> dict[str, int]:
+    """Rotor parameter values implied by ``options.interface_mass`` (empty: as bound)."""
+    if options.interface_mass is None:
+        return {}
+    return {"interface_mass": INTERFACE_MASS_FLAGS[options.interface_mass]}
 
 
 @dataclass
@@ -61,10 +73,11 @@ class CaseOptions:
         of steps and it replaces ``steps_per_rev``.
     algorithm, accelerator, rtol_interface, max_iterations
         Master options (:class:`orchestrator.master.MasterOptions`).  Default: the iterative
-        scheme with Aitken relaxation (the rotor/airframe loop diverges with Jacobi and
-        Gauss-Seidel, docs/running.md).  The controller is always coupled explicitly
-        (``MasterOptions.explicit``): its inputs and commands hold their step-start values, the
-        one-step loop delay its discrete design assumes.
+        scheme with the fixed-Jacobian Newton accelerator, about 2 passes per step (the
+        rotor/airframe loop diverges with Jacobi and Gauss-Seidel with either interface cut,
+        docs/cosim_stability.md; Aitken needs 14-19 iterations per step).  The controller is
+        always coupled explicitly (``MasterOptions.explicit``): its inputs and commands hold
+        their step-start values, the one-step loop delay its discrete design assumes.
     steady_rtol : float
         Relative tolerance of the steady-state test [-].
     confirm : int
@@ -77,6 +90,12 @@ class CaseOptions:
         tqdm progress bar on stderr.
     plots, csv : bool
         Write the figures and the time series.
+    interface_mass : str or None
+        Where the rotor/airframe interface is cut: ``"rigid"`` (the blades' rigid-body mass
+        M_r, the Rotor FMU's default) or ``"instantaneous"`` (their instantaneous apparent
+        mass M_inst); None: as the system file binds the Rotor's ``interface_mass``.  The
+        physics does not depend on it (docs/interface.md); the coupling's stability does
+        (with M_inst every scheme diverges at 2 deg, docs/cosim_stability.md).
     """
 
     mu: float = 0.3
@@ -85,7 +104,7 @@ class CaseOptions:
     steps_per_rev: int = STEPS_PER_REV
     step: float | None = None
     algorithm: str = "iterative"
-    accelerator: str = "aitken"
+    accelerator: str = "newton"
     rtol_interface: float = 1e-4
     max_iterations: int = 50
     steady_rtol: float = 2e-3
@@ -96,6 +115,7 @@ class CaseOptions:
     plots: bool = True
     csv: bool = True
     extra: dict = field(default_factory=dict)
+    interface_mass: str | None = None
 
     def validate(self) -> None:
         """Raise ValueError naming the option and its range."""
@@ -109,6 +129,9 @@ class CaseOptions:
         if not 0.0 < self.steady_rtol < 1.0:
             raise ValueError(f"steady_rtol = {self.steady_rtol} is outside the valid range "
                              "(0, 1)")
+        if self.interface_mass not in (None, *INTERFACE_MASS_FLAGS):
+            raise ValueError(f"interface_mass = {self.interface_mass!r} is not one of "
+                             f"{', '.join(INTERFACE_MASS_FLAGS)}")
 
 
 def _write_atomic(path: Path, text: str) -> None:
@@ -128,6 +151,7 @@ class _Phase:
         self.revolutions: list[tuple[np.ndarray, np.ndarray]] = []  # (time, values) w/o end
         self.converged = False
         self.wall_s = 0.0
+        self.names: list[str] = []  # column names of this phase's records (set by _run_phase)
 
 
 def _run_phase(master: Master, phase: _Phase, rev_time: float, nb: int,
@@ -144,6 +168,8 @@ def _run_phase(master: Master, phase: _Phase, rev_time: float, nb: int,
             result = master.run(master.time + rev_time)
             if not names:
                 names.extend(result.names)
+            if not phase.names:
+                phase.names = list(result.names)
             t, v = result.time[:-1], result.values[:-1]
             phase.revolutions.append((t, v))
             done = phase.monitor.update(harmonic_phasors(v[:, monitored], nb))
@@ -161,26 +187,270 @@ def _run_phase(master: Master, phase: _Phase, rev_time: float, nb: int,
 
 def _last_rev_columns(phase: _Phase, names: list[str]) -> dict[str, np.ndarray]:
     t, v = phase.revolutions[-1]
-    cols = {n: v[:, k] for k, n in enumerate(names)}
+    cols = {n: v[:, k] for k, n in enumerate(phase.names or names)}
     cols["time"] = t
     return cols
 
 
-def _write_csv(path: Path, phases: list[_Phase], names: list[str], units: list[str]) -> None:
+def _write_csv(path: Path, phases: list[tuple[int, _Phase]], names: list[str],
+               units: list[str]) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
     with os.fdopen(fd, "w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(["time [s]", "phase (0 baseline, 1 controlled)"]
                         + [f"{n} [{u}]" if u else n for n, u in zip(names, units, strict=True)])
-        for k, phase in enumerate(phases):
+        for k, phase in phases:
             for t, v in phase.revolutions:
                 writer.writerows(np.column_stack([t, np.full(len(t), k), v]).tolist())
     os.replace(tmp, path)
 
 
+@dataclass
+class CaseSetup:
+    """What every run of one case needs before any FMU is initialised.
+
+    Attributes
+    ----------
+    omega, radius : float
+        Rotor speed [rad/s] and radius [m] (bound or default values of the system's Rotor).
+    step : float
+        Communication step [s].
+    rev_time : float
+        One revolution [s] (``steps_per_rev`` steps).
+    nb : int
+        Number of blades.
+    master_options : MasterOptions
+        Validated master options of the case.
+    """
+
+    omega: float
+    radius: float
+    step: float
+    rev_time: float
+    nb: int
+    master_options: MasterOptions
+
+
+def case_setup(system_path: str | Path, options: CaseOptions) -> CaseSetup:
+    """Validate the options and derive the step and master options (no FMU initialised).
+
+    ``options.steps_per_rev`` is set from ``options.step`` when that is given.
+    """
+    options.validate()
+    check_mu(options.mu)
+    nb = check_blades(options.blades)
+    probe = load_system(system_path)
+    try:
+        rotor = probe.components[ROTOR] if ROTOR in probe.components else None
+        omega = float(_value(rotor, "Omega", 44.4))
+        radius = float(_value(rotor, "R", 4.91))
+    finally:
+        probe.close()
+    if options.step is not None:
+        options.steps_per_rev = steps_per_revolution(options.step, omega)
+    step = 2.0 * math.pi / omega / options.steps_per_rev
+    master_options = MasterOptions(step=step, algorithm=options.algorithm,
+                                   accelerator=options.accelerator,
+                                   rtol=options.rtol_interface,
+                                   max_iterations=options.max_iterations,
+                                   explicit=[CONTROLLER],
+                                   estimate_loop_gain=options.extra.get("estimate_loop_gain",
+                                                                        False))
+    master_options.validate()  # option mistakes before any FMU is initialised
+    return CaseSetup(omega, radius, step, options.steps_per_rev * step, nb, master_options)
+
+
+def system_for_blades(system_path: str | Path, blades: int) -> Path:
+    """The helicopter system to run a ``blades``-blade case from.
+
+    A system whose own controller was designed for another blade count (``acsr_bo105.ssp``
+    holds the 4-blade IMP) is replaced by its sibling ``<stem>_nb<blades>.ssp`` when that
+    exists (``acsr_bo105_nb5.ssp``, whose controller and plant hash are the 5-blade design's:
+    a 5-blade controller's recorded plant hash matches that system, not the 4-blade one);
+    otherwise the given system is used.
+    """
+    path = Path(system_path)
+    sibling = path.with_name(f"{path.stem}_nb{blades}{path.suffix}")
+    if not path.is_file() or not sibling.is_file():
+        return path
+    try:
+        system = load_system(path)
+    except ValueError:
+        return path
+    try:
+        designed = designed_blades(system.components[CONTROLLER].fmu_path) if (
+            CONTROLLER in system.components) else None
+    finally:
+        system.close()
+    return sibling if designed is not None and designed != blades else path
+
+
+def controller_for_blades(name: str, system_path: str | Path, blades: int) -> str:
+    """The ``--controller`` value to run for a case with ``blades`` blades.
+
+    A built-in name (``imp``, ``acsr``, ``hhc``) whose FMU next to the system was designed for
+    another blade count maps to the variant ``<Stem>_nb<blades>.fmu`` beside it when that file
+    exists; anything else is returned unchanged (and checked by
+    :func:`check_controller_blades`).
+    """
+    key = name.strip().lower()
+    if key not in CONTROLLERS:
+        return name
+    fmu = Path(system_path).parent / CONTROLLERS[key]
+    designed = designed_blades(fmu) if fmu.is_file() else None
+    if designed is None or designed == blades:
+        return name
+    variant = fmu.with_name(f"{fmu.stem}_nb{blades}.fmu")
+    return str(variant) if variant.is_file() else name
+
+
+def check_controller_blades(name: str, system_path: str | Path, blades: int) -> None:
+    """Refuse a controller designed for another blade count (its record's ``common.Nb``),
+    before any FMU is initialised.
+
+    Parameters
+    ----------
+    name : str
+        ``--controller`` value (built-in name, ``none`` or FMU path).
+    system_path : str or Path
+        The helicopter SSP (built-in controllers lie beside it).
+    blades : int
+        Blade count of the case.
+
+    Raises
+    ------
+    CaseError
+        One line naming the controller, its design blade count and the case's.
+    """
+    key = name.strip().lower()
+    if key in CONTROLLERS:
+        fmu = Path(system_path).parent / CONTROLLERS[key]
+    elif key.endswith(".fmu"):
+        fmu = Path(name.strip())
+    else:
+        return  # none, or an unknown name (prepare.resolve_controller reports it)
+    designed = designed_blades(fmu) if fmu.is_file() else None
+    if designed is not None and designed != blades:
+        raise CaseError(f"controller '{name}' ({fmu.name}) was designed for {designed} blades "
+                        f"(Nb/rev = {designed}/rev), the case has {blades} blades: build a "
+                        f"{blades}-blade design ({fmu.stem}_nb{blades}.fmu beside the system) "
+                        "or pass one with --controller PATH.fmu")
+
+
+def disabled_placeholder_blades(case_ssp: Path, blades: int) -> int | None:
+    """Let the case's controller, disabled throughout, keep the blade count of its design.
+
+    With ``--controller none`` the system's own controller FMU holds the controller slot
+    disabled (zero commands).  A controller FMU refuses a blade count other than its
+    design's at initialisation, so when they differ its ``Nb`` is bound to the design's
+    (it never acts; its commands stay zero) and the SSP rewritten in place.  Returns that
+    blade count, or None when nothing had to change.
+    """
+    system = load_system(case_ssp)
+    try:
+        fmu = system.components[CONTROLLER].fmu_path
+        designed = designed_blades(fmu)
+    finally:
+        system.close()
+    if designed is None or designed == blades:
+        return None
+    tmp = case_ssp.with_name(case_ssp.stem + ".tmp.ssp")
+    rewrite_ssp(case_ssp, tmp, parameters={CONTROLLER: {"Nb": designed}})
+    os.replace(tmp, case_ssp)
+    return designed
+
+
+def designed_blades(fmu: str | Path) -> int | None:
+    """Blade count a controller FMU was designed for (``common.Nb`` of its record), or None."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(fmu) as archive:
+            record = json.loads(archive.read("resources/controller.json"))
+        return int(record["common"]["Nb"])
+    except (OSError, KeyError, TypeError, ValueError, zipfile.BadZipFile):
+        return None
+
+
+def recorded_run(phase: _Phase, names: list[str], units: list[str]) -> RunResult:
+    """Every recorded step of a phase as one :class:`RunResult` (step starts, held inputs)."""
+    time_ = np.concatenate([t for t, _ in phase.revolutions])
+    values = np.vstack([v for _, v in phase.revolutions])
+    return RunResult(time_, list(names), list(units), values,
+                     RunStatistics(algorithm="recorded", step_s=float("nan")))
+
+
+def case_block(options: CaseOptions, setup: CaseSetup, controller: str,
+               controller_fmu: str | None, revolutions: dict, system_path) -> dict:
+    """The ``case`` block of a summary."""
+    return {"mu": options.mu, "Nb": setup.nb, "controller": controller,
+            "controller_fmu": controller_fmu, "step_s": setup.step,
+            "steps_per_rev": options.steps_per_rev, "revolutions": revolutions,
+            "algorithm": options.algorithm, "accelerator": options.accelerator,
+            "rtol_interface": options.rtol_interface, "system": str(system_path)}
+
+
+def trim_block(trim: dict) -> dict:
+    """The ``trim`` block of a summary (degrees where the key says so)."""
+    return {key: (math.degrees(trim[name]) if key.endswith("_deg") else trim[name])
+            for name, key in TRIM_CONTROLS.items()}
+
+
+def finish_summary(summary: dict, phases: list[_Phase], names: list[str], units: list[str],
+                   setup: CaseSetup, options: CaseOptions, out: Path, title: str,
+                   csv_phases: list[tuple[int, _Phase]] | None = None) -> dict:
+    """Add the phase blocks, hub-load change, files and timing to ``summary``; write the plots,
+    the CSV (``csv_phases``: (phase id, phase) pairs, default all phases) and summary.json."""
+    for phase in phases:
+        summary[phase.name] = phase_block(_last_rev_columns(phase, names), setup.nb,
+                                          setup.omega, setup.radius)
+    if "controlled" in summary:
+        base, ctrl = summary["baseline"]["hub_loads_nbrev"], summary["controlled"][
+            "hub_loads_nbrev"]
+        summary["hub_loads_change"] = {k: (ctrl[k] - base[k]) / base[k] if base[k] else None
+                                       for k in base}
+    files = {}
+    if options.plots:
+        last = {p.name: _last_rev_columns(p, names) for p in phases}
+        files["accelerations_png"] = str(plot_time_histories(last, out / "time_histories.png",
+                                                             title))
+        files["loads_png"] = str(plot_loads_and_forces(last, out / "loads_and_forces.png",
+                                                       title))
+        files["nbrev_png"] = str(plot_nbrev_amplitudes(
+            {p.name: summary[p.name] for p in phases}, out / "nbrev_amplitudes.png", title))
+    if options.csv:
+        _write_csv(out / "timeseries.csv", csv_phases or list(enumerate(phases)), names, units)
+        files["timeseries_csv"] = str(out / "timeseries.csv")
+    summary["files"] = files
+    summary["real_time_factor"] = (sum(len(p.revolutions) for p in phases) * setup.rev_time
+                                   / max(sum(p.wall_s for p in phases), 1e-12))
+    summary["options"] = {k: v for k, v in asdict(options).items() if k != "extra"}
+    return summary
+
+
+def report_phases(say, summary: dict, phases: list[_Phase], title: str, files: dict,
+                  out: Path) -> None:
+    """The terminal report of one finished case."""
+    say(f"\nNb/rev accelerations [g], {title}:")
+    say(accel_table(summary["baseline"], summary.get("controlled")))
+    for phase in phases:
+        state = "converged" if phase.converged else "NOT converged"
+        say(f"{phase.name}: {len(phase.revolutions)} revolutions, {state} (steady-state error "
+            f"{phase.monitor.last_error:.2e}), {phase.wall_s:.1f} s wall")
+    say(f"real-time factor {summary['real_time_factor']:.3f} (simulated / wall time of the "
+        f"stepping); wall {summary['wall_s']:.1f} s in all")
+    for path in files.values():
+        say(f"wrote {path}")
+    say(f"wrote {out / 'summary.json'}")
+
+
 def run_case(system_path: str | Path, out: str | Path, options: CaseOptions | None = None,
              log=print) -> dict:
     """Run one case and write its results into ``out``.
+
+    The baseline and the controlled phase run in one master: the controller is enabled at the
+    converged baseline (for several controllers from one baseline see
+    :func:`.branching.run_branched_case`).
 
     Parameters
     ----------
@@ -199,41 +469,28 @@ def run_case(system_path: str | Path, out: str | Path, options: CaseOptions | No
         The summary (also written to ``out/summary.json``).
     """
     options = options or CaseOptions()
-    options.validate()
-    check_mu(options.mu)
-    check_blades(options.blades)
     say = log or (lambda *a, **k: None)
     wall0 = time.perf_counter()
     out = Path(out)
-    # Rotor speed and radius come from the system's Rotor (bound or default values).
-    probe = load_system(system_path)
-    try:
-        rotor = probe.components[ROTOR] if ROTOR in probe.components else None
-        omega = float(_value(rotor, "Omega", 44.4))
-        radius = float(_value(rotor, "R", 4.91))
-    finally:
-        probe.close()
-    if options.step is not None:
-        options.steps_per_rev = steps_per_revolution(options.step, omega)
-    step = 2.0 * math.pi / omega / options.steps_per_rev
-    nb = check_blades(options.blades)
-    rev_time = options.steps_per_rev * step
-    master_options = MasterOptions(step=step, algorithm=options.algorithm,
-                                   accelerator=options.accelerator,
-                                   rtol=options.rtol_interface,
-                                   max_iterations=options.max_iterations,
-                                   explicit=[CONTROLLER],
-                                   estimate_loop_gain=options.extra.get("estimate_loop_gain",
-                                                                        False))
-    master_options.validate()  # option mistakes before any FMU is initialised
+    setup = case_setup(system_path, options)
+    nb, rev_time = setup.nb, setup.rev_time
+    system_path = system_for_blades(system_path, nb)
+    controller = controller_for_blades(options.controller, system_path, nb)
+    check_controller_blades(controller, system_path, nb)
     out.mkdir(parents=True, exist_ok=True)
     case_ssp, resolved, trim = write_case_system(system_path, out, options.mu, options.blades,
-                                                 options.controller, step)
+                                                 controller, setup.step,
+                                                 rotor_values=rotor_interface_values(options))
+    if controller != options.controller:  # a blade-count variant of a built-in name
+        resolved = replace(resolved, name=options.controller.strip().lower())
+    placeholder_nb = None
+    if resolved.record is None:
+        placeholder_nb = disabled_placeholder_blades(case_ssp, nb)
     monitored_names, groups = monitored_channels()
     names: list[str] = []
     phases: list[_Phase] = []
     stats = {}
-    with Master(case_ssp, master_options, log=lambda m: say(m)) as master:
+    with Master(case_ssp, setup.master_options, log=lambda m: say(m)) as master:
         t_init = time.perf_counter()
         master.initialize()
         init_s = time.perf_counter() - t_init
@@ -256,56 +513,23 @@ def run_case(system_path: str | Path, out: str | Path, options: CaseOptions | No
         units = master.out_units + master.in_units
     simulated = sum(len(p.revolutions) for p in phases) * rev_time
     summary = {
-        "case": {"mu": options.mu, "Nb": nb, "controller": resolved.name,
-                 "controller_fmu": str(resolved.record.fmu) if resolved.record else None,
-                 "step_s": step, "steps_per_rev": options.steps_per_rev,
-                 "revolutions": {p.name: len(p.revolutions) for p in phases},
-                 "algorithm": options.algorithm, "accelerator": options.accelerator,
-                 "rtol_interface": options.rtol_interface, "system": str(system_path)},
-        "trim": {key: (math.degrees(trim[name]) if key.endswith("_deg") else trim[name])
-                 for name, key in TRIM_CONTROLS.items()},
+        "case": case_block(options, setup, resolved.name,
+                           str(resolved.record.fmu) if resolved.record else None,
+                           {p.name: len(p.revolutions) for p in phases}, system_path),
+        "trim": trim_block(trim),
         "converged": all(p.converged for p in phases),
         "wall_s": None,
         "simulated_s": simulated,
         "initialisation_s": init_s,
         "steady_state": stats,
     }
-    for phase in phases:
-        summary[phase.name] = phase_block(_last_rev_columns(phase, names), nb, omega, radius)
-    if "controlled" in summary:
-        base, ctrl = summary["baseline"]["hub_loads_nbrev"], summary["controlled"][
-            "hub_loads_nbrev"]
-        summary["hub_loads_change"] = {k: (ctrl[k] - base[k]) / base[k] if base[k] else None
-                                       for k in base}
+    if placeholder_nb is not None:
+        summary["case"]["disabled_controller_Nb"] = placeholder_nb
     title = f"mu = {options.mu:g}, Nb = {nb}, controller {resolved.name}"
-    files = {}
-    if options.plots:
-        last = {p.name: _last_rev_columns(p, names) for p in phases}
-        files["accelerations_png"] = str(plot_time_histories(last, out / "time_histories.png",
-                                                             title))
-        files["loads_png"] = str(plot_loads_and_forces(last, out / "loads_and_forces.png",
-                                                       title))
-        files["nbrev_png"] = str(plot_nbrev_amplitudes(
-            {p.name: summary[p.name] for p in phases}, out / "nbrev_amplitudes.png", title))
-    if options.csv:
-        _write_csv(out / "timeseries.csv", phases, names, units)
-        files["timeseries_csv"] = str(out / "timeseries.csv")
-    summary["files"] = files
+    finish_summary(summary, phases, names, units, setup, options, out, title)
     summary["wall_s"] = time.perf_counter() - wall0
-    summary["real_time_factor"] = simulated / sum(p.wall_s for p in phases)
-    summary["options"] = {k: v for k, v in asdict(options).items() if k != "extra"}
     _write_atomic(out / "summary.json", json.dumps(summary, indent=2))
-    say(f"\nNb/rev accelerations [g], {title}:")
-    say(accel_table(summary["baseline"], summary.get("controlled")))
-    for phase in phases:
-        state = "converged" if phase.converged else "NOT converged"
-        say(f"{phase.name}: {len(phase.revolutions)} revolutions, {state} (steady-state error "
-            f"{phase.monitor.last_error:.2e}), {phase.wall_s:.1f} s wall")
-    say(f"real-time factor {summary['real_time_factor']:.3f} (simulated / wall time of the "
-        f"stepping); wall {summary['wall_s']:.1f} s in all")
-    for path in files.values():
-        say(f"wrote {path}")
-    say(f"wrote {out / 'summary.json'}")
+    report_phases(say, summary, phases, title, summary["files"], out)
     return summary
 
 

@@ -21,6 +21,14 @@ HUB_LOAD_KEYS: dict[str, str] = {"hub.Fx": "Fx_N", "hub.Fy": "Fy_N", "hub.Fz": "
 AXES = ("x", "y", "z")
 
 
+def contract_load_name(load: str, columns: Mapping[str, np.ndarray]) -> str:
+    """Column of the contract hub load ``load`` (``hub.Fx`` ...): the Rotor's ``loads.*``
+    (``F_blades + M_r a_hub``, independent of the interface-mass split) when it has them, else
+    its interface output ``hub.*`` (a rotor FMU without them)."""
+    name = f"{ROTOR}.loads.{load[4:]}"
+    return name if name in columns else f"{ROTOR}.{load}"
+
+
 def monitored_channels() -> tuple[list[str], list[int]]:
     """Signals whose Nb/rev phasors decide the steady state, and their groups.
 
@@ -60,7 +68,8 @@ def phase_block(columns: Mapping[str, np.ndarray], nb: int, omega: float,
     Returns
     -------
     dict
-        ``hub_loads_nbrev`` [N, N m], ``accel_nbrev_g`` [g] per station and axis, ``actuators``
+        ``hub_loads_nbrev`` [N, N m] (the contract hub loads, :func:`contract_load_name`),
+        ``accel_nbrev_g`` [g] per station and axis, ``actuators``
         (``force_N``, ``stroke_m``, ``power_W`` = F Nb Omega W as the paper defines it,
         ``power_mean_W`` = 1/2 Re(F conj(V)) with V = j Nb Omega W the stroke-rate phasor,
         ``power_total_W`` the sum of ``power_W``, ``power_mean_total_W``), ``tip`` (blade-1
@@ -69,7 +78,7 @@ def phase_block(columns: Mapping[str, np.ndarray], nb: int, omega: float,
     def ph(name: str) -> complex:
         return complex(harmonic_phasors(columns[name], nb))
 
-    hub = {key: abs(ph(f"{ROTOR}.{name}")) for name, key in HUB_LOAD_KEYS.items()}
+    hub = {key: abs(ph(contract_load_name(name, columns))) for name, key in HUB_LOAD_KEYS.items()}
     accel = {st: {ax: abs(ph(f"{FUSELAGE}.{st}.a{ax}")) / G0 for ax in AXES}
              for st in STATIONS}
     w = nb * omega

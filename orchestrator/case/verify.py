@@ -6,11 +6,15 @@ For each advance ratio, both solution paths of the same physics, baseline and IM
   one worker process per case, finished case folders ``<out>/cases/mu<mu>_<controller>`` are
   reused), read back from each case's ``summary.json``;
 * **harmonic balance**: ``reference.build_case(mu)`` and ``reference.solve_coupled`` with the
-  co-simulation's fixed rotor trim (``CoupledOptions(trim="fixed")``), baseline and with
-  ``ControlSpec("sensors", ...)`` built from the controller FMU's own stored design (its
-  ``resources/controller.npz``: regulated channels, ``W``, ``R`` and the design transfer
-  ``G_c``), and ``reference.floquet_analysis`` baseline and with that same controller in the
-  loop.
+  co-simulation's fixed rotor trim (``CoupledOptions(trim="fixed")``), baseline and with the
+  IMP's steady-state condition (:func:`imp_control_spec`) from the controller FMU's own stored
+  design (its ``resources/controller.npz``: regulated channels, ``W``, ``R``, the design
+  transfer ``G_c``, target and loop delay; re-discretised at the co-simulation's step), and
+  ``reference.floquet_analysis`` baseline and with that same controller in the loop.
+  The controller regulates the *samples* it reads at the communication points and writes a
+  held command one step late; the condition is imposed with those semantics
+  (:class:`SamplingModel`) and the controlled amplitudes are compared as samples
+  (:func:`sampled_amplitudes`), as the co-simulation reports them (docs/verify_imp.md).
 
 The comparison (:func:`compare_amplitudes`) follows the issue's acceptance rule: an amplitude is
 *significant* when the harmonic-balance value is at least 1 % of the largest of its family
@@ -33,6 +37,8 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .errors import CaseError
 from .prepare import CONTROLLERS
 
@@ -41,15 +47,20 @@ __all__ = [
     "FLOQUET_COLUMNS",
     "PHASES",
     "HbResult",
+    "IMP_CONDITIONS",
+    "SAMPLED_OUTPUTS",
+    "SamplingModel",
     "VerifyRow",
     "compare_amplitudes",
     "flatten_phase_block",
     "floquet_rows",
+    "imp_control_spec",
     "format_table",
     "load_fmu_controller",
     "parse_verify_mu",
     "plot_differences",
     "run_verify",
+    "sampled_amplitudes",
     "summary_line",
     "solve_reference",
     "write_floquet_csv",
@@ -205,8 +216,152 @@ def load_fmu_controller(fmu: str | Path):
                         "controller FMU of `acsr build`)") from None
 
 
-def solve_reference(mu: float, controller, n_blades: int = 4, floquet: bool = True
-                    ) -> HbResult:
+#: station accelerations and strokes whose sample phasors :func:`sampled_amplitudes` corrects
+SAMPLED_OUTPUTS: tuple[str, ...] = (
+    *(f"{s}.a{a}" for s in ("pilot", "midcabin", "rearcabin", "cg", "actbase1", "actbase2",
+                            "actbase3", "actbase4", "acttip1", "acttip2", "acttip3", "acttip4")
+      for a in "xyz"),
+    *(f"act.d{i}" for i in range(1, 5)))
+#: hub-load names of the flat amplitude dict, in the order of the interface-mass rows
+HUB_LOAD_KEYS: tuple[str, ...] = ("Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm")
+#: the fuselage's hub accelerations, in the order of the interface-mass rows
+HUB_ACCELERATIONS: tuple[str, ...] = ("hub.ax", "hub.ay", "hub.az", "hub.alx", "hub.aly",
+                                      "hub.alz")
+#: the two IMP conditions the harmonic balance can impose (docs/verify_imp.md)
+IMP_CONDITIONS: tuple[str, ...] = ("sampled", "continuous")
+
+
+@dataclass(frozen=True)
+class SamplingModel:
+    """How the co-simulation's samples of the fuselage outputs differ from the continuous-time
+    Nb/rev phasors the harmonic balance computes, for a held, delayed actuator command.
+
+    With the command samples ``u_k`` (phasor ``U_s``) held over a step and applied one step
+    late (``w_k = u_{k-1}``, the master's explicit coupling of the controller), the force's
+    fundamental is ``U_c = H U_s`` and the samples of an output read at the communication
+    points have the phasor ``Y_s = Y_c + Delta U_s``, ``Delta = G_loop - H G(j omega_d)``: the
+    staircase's harmonics aliased onto Nb/rev, mostly through the airframe's direct feedthrough
+    of force to acceleration (docs/controller.md section 8).  ``Delta`` is the bound fuselage
+    model's (the rotor is assumed not to change the aliasing, the controller design's own
+    assumption; measured in docs/verify_imp.md).
+
+    Attributes
+    ----------
+    outputs : tuple of str
+        Fuselage output names (rows of ``delta``).
+    delta : (n, 4) complex array
+        ``Delta`` [output unit / N].
+    hold : complex
+        ``H = (1 - exp(-j w dt)) / (j w dt) exp(-j w dt delay)`` [-].
+    hub_delta : (6, 4) complex array, optional
+        Aliasing of the Rotor's hub-load samples ``F_blades + M_r a_hub`` through the sampled
+        hub acceleration in its interface-mass term, ``M_r Delta_hub`` [N/N, N m/N] (the
+        blades' own part is not modelled; measured in docs/verify_imp.md); ``None``: none.
+    """
+
+    outputs: tuple[str, ...]
+    delta: np.ndarray
+    hold: complex
+    hub_delta: np.ndarray | None = None
+
+    @classmethod
+    def of(cls, state_space, outputs: Sequence[str], dt: float, omega: float,
+           delay: int = 1, interface_mass: np.ndarray | None = None) -> SamplingModel:
+        """From a fuselage state space (``FuselageModel.state_space``) at step ``dt`` [s],
+        frequency ``omega`` [rad/s] and ``delay`` whole steps; with the rotor's
+        ``interface_mass`` (6, 6) [kg, kg m, kg m^2] also :attr:`hub_delta`."""
+        from fmus.controller import DesignPlant
+        from fmus.controller.regulation import ACTUATORS
+        from fmus.controller.sampling import SampledPlant
+
+        outputs = tuple(outputs)
+        hub = HUB_ACCELERATIONS if interface_mass is not None else ()
+        rows = tuple(dict.fromkeys(outputs + hub))
+        plant = DesignPlant.from_model(state_space).select(ACTUATORS, rows)
+        sampled = SampledPlant.from_plant(plant, dt, delay)
+        wdt = omega * dt
+        hold = complex((1 - np.exp(-1j * wdt)) / (1j * wdt) * np.exp(-1j * wdt * delay))
+        full = sampled.loop_response(omega) - hold * plant.frequency_response(omega)
+        delta = full[[rows.index(n) for n in outputs]]
+        hub_delta = None
+        if interface_mass is not None:
+            hub_delta = np.asarray(interface_mass, dtype=float) @ full[
+                [rows.index(n) for n in hub]]
+        return cls(outputs, delta, hold, hub_delta)
+
+    def rows(self, names: Sequence[str]) -> np.ndarray:
+        """Rows of :attr:`delta` for ``names``."""
+        return self.delta[[self.outputs.index(n) for n in names]]
+
+
+def imp_control_spec(controller, sampling: SamplingModel, condition: str = "sampled"):
+    """The ``reference.ControlSpec`` of the IMP's steady state, as the controller has it.
+
+    The IMP's internal model forces the Nb/rev phasor of ``M y_k + (R - M Delta_c) u_{k-1}``
+    (rotated) to zero: ``M Y_s + (R - M Delta_c) U_s = 0`` with ``M = G_e^H W`` (``G_e`` the
+    problem's effective matrix), ``Delta_c`` its sampling correction (zero for the target
+    "sampled") and ``Y_s``, ``U_s`` the phasors of the *samples* it reads and writes.
+
+    * ``"sampled"`` (default: the co-simulation's semantics): with ``Y_s = Y_c + Delta U_s``
+      and ``U_c = H U_s`` (:class:`SamplingModel`) the condition on the harmonic balance's
+      continuous-time phasors is ``M Y_c + [M (Delta - Delta_c) + R] U_c / H = 0``:
+      ``ControlSpec(design_transfer=G_e, W, R=[M (Delta - Delta_c) + R] / H)`` (complex).
+    * ``"continuous"``: ``G_d^H W Y_c + R U_c = 0`` with the design transfer ``G_d``, i.e. the
+      controller's outputs read as continuous-time signals (what ``acsr verify`` imposed
+      before; it is the IMP's steady state only for the target "continuous" and dt -> 0).
+
+    Parameters
+    ----------
+    controller : fmus.controller.ImpController
+        The co-simulation's controller (at the co-simulation's step).
+    sampling : SamplingModel
+        Must contain the controller's sensors.
+    condition : {"sampled", "continuous"}
+    """
+    from reference import ControlSpec
+
+    if condition not in IMP_CONDITIONS:
+        raise CaseError(f"condition = {condition!r} is outside the valid set "
+                        f"{', '.join(IMP_CONDITIONS)}")
+    problem = controller.problem
+    sensors = tuple(problem.sensors)
+    if condition == "continuous":
+        return ControlSpec("sensors", sensors=sensors, W=problem.W, R=problem.R,
+                           design_transfer=problem.design_matrix())
+    G_e = problem.effective_matrix()
+    M = G_e.conj().T @ problem.W
+    delta = sampling.rows(sensors)
+    R_eff = (M @ (delta - problem.sampling_correction()) + problem.R) / sampling.hold
+    return ControlSpec("sensors", sensors=sensors, W=problem.W, R=R_eff, design_transfer=G_e)
+
+
+def sampled_amplitudes(solution, sampling: SamplingModel) -> dict[str, float]:
+    """``solution.amplitudes()`` with the co-simulation's sample semantics: the outputs of
+    :attr:`SamplingModel.outputs` as ``|Y_c + Delta U_c / H|`` [g, m], the actuator forces as
+    the command samples ``|U_c / H|`` [N], the hub loads (with :attr:`SamplingModel.hub_delta`)
+    as ``|F_c + M_r Delta_hub U_c / H|`` [N, N m] (the aliasing of the blades' own loads is
+    not modelled)."""
+    amps = solution.amplitudes()
+    u_s = np.asarray(solution.actuator_phasors) / sampling.hold
+    if sampling.hub_delta is not None:
+        c = np.asarray(solution.hub_load_coefficients)
+        loads = (c[1] - 1j * c[2]) + sampling.hub_delta @ u_s
+        for key, f in zip(HUB_LOAD_KEYS, loads, strict=True):
+            amps[f"hub_loads_nbrev.{key}"] = float(abs(f))
+    ys = np.array([solution.output_phasor(n) for n in sampling.outputs]) + sampling.delta @ u_s
+    for name, y in zip(sampling.outputs, ys, strict=True):
+        head, _, tail = name.rpartition(".")
+        if tail.startswith("a") and len(tail) == 2:
+            amps[f"accel_nbrev_g.{head}.{tail[1]}"] = float(abs(y)) / 9.80665
+        else:
+            amps[f"actuators.stroke_m.{tail[1:]}"] = float(abs(y))
+    for i, u in enumerate(u_s, start=1):
+        amps[f"actuators.force_N.{i}"] = float(abs(u))
+    return amps
+
+
+def solve_reference(mu: float, controller, n_blades: int = 4, floquet: bool = True,
+                    condition: str = "sampled") -> HbResult:
     """Harmonic balance and Floquet analysis of one advance ratio, baseline and controlled.
 
     Parameters
@@ -221,16 +376,21 @@ def solve_reference(mu: float, controller, n_blades: int = 4, floquet: bool = Tr
         Nb [-].
     floquet : bool
         Also the Floquet analyses.
+    condition : {"sampled", "continuous"}
+        IMP condition of the controlled solve and semantics of its amplitudes
+        (:func:`imp_control_spec`; ``"sampled"``: the co-simulation's, compared like for like
+        through :func:`sampled_amplitudes`).
     """
-    from reference import ControlSpec, CoupledOptions, build_case, floquet_analysis, solve_coupled
+    from reference import CoupledOptions, build_case, floquet_analysis, solve_coupled
 
-    problem = controller.problem
-    spec = ControlSpec("sensors", sensors=tuple(problem.sensors), W=problem.W, R=problem.R,
-                       design_transfer=problem.design_transfer)
     options = CoupledOptions(trim="fixed")
     seconds: dict[str, float] = {}
     t0 = time.perf_counter()
     case = build_case(mu, n_blades=n_blades)
+    c = controller.common
+    sampling = SamplingModel.of(case.fuselage.state_space, SAMPLED_OUTPUTS, c.dt, c.omega_d,
+                                controller.problem.delay, case.model.interface_mass)
+    spec = imp_control_spec(controller, sampling, condition)
     seconds["case"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     base = solve_coupled(case=case, options=options)
@@ -246,8 +406,9 @@ def solve_reference(mu: float, controller, n_blades: int = 4, floquet: bool = Tr
         t0 = time.perf_counter()
         results["controlled"] = floquet_analysis(case, ctrl, controller=controller)
         seconds["floquet_controlled"] = time.perf_counter() - t0
-    return HbResult({"baseline": base.amplitudes(), "controlled": ctrl.amplitudes()},
-                    results, seconds)
+    controlled = (sampled_amplitudes(ctrl, sampling) if condition == "sampled"
+                  else ctrl.amplitudes())
+    return HbResult({"baseline": base.amplitudes(), "controlled": controlled}, results, seconds)
 
 
 def floquet_rows(mu: float, phase: str, result, max_frequency_per_rev: float = 1.0
@@ -447,6 +608,17 @@ def _reference_failures() -> tuple[type[BaseException], ...]:
     return (ConvergenceError,)
 
 
+def _communication_step(options, omega: float) -> float:
+    """The co-simulation's communication step [s] of ``options`` (``CaseOptions``) at the rotor
+    speed ``omega`` [rad/s]."""
+    from .runner import CaseOptions, steps_per_revolution
+
+    options = options if options is not None else CaseOptions()
+    steps = (steps_per_revolution(options.step, omega) if options.step is not None
+             else options.steps_per_rev)
+    return 2.0 * math.pi / omega / steps
+
+
 def _check_reused_cases(folder: Path, cases, options) -> None:
     """Refuse to reuse a finished case folder that was run with other case options (another
     ``--step``, say): its numbers would be compared as if they were this run's."""
@@ -512,6 +684,8 @@ def run_verify(system: str | Path, out: str | Path, mus: Sequence[float],
     if reference is None:
         ctrl = load_fmu_controller(fmu)
         nb = options.blades if options is not None else 4
+        # the case binds the communication step into the controller (re-discretised there)
+        ctrl = ctrl.for_step(_communication_step(options, ctrl.common.Omega))
 
         def reference(mu: float) -> HbResult:
             return solve_reference(mu, ctrl, n_blades=nb)
@@ -549,6 +723,12 @@ def run_verify(system: str | Path, out: str | Path, mus: Sequence[float],
             if phase in hb.floquet:
                 floquet += floquet_rows(case.mu, phase, hb.floquet[phase])
         say("  " + ", ".join(f"{k} {v:.1f} s" for k, v in hb.seconds.items()))
+    notes.append("controlled phase: the harmonic balance imposes the IMP's own steady-state "
+                 "condition on the samples it reads and writes (held command, one step of "
+                 "delay, outputs sampled at the communication points: imp_control_spec "
+                 "'sampled'), and its station accelerations, strokes, actuator forces and hub "
+                 "loads (interface-mass term) are compared as samples (sampled_amplitudes); "
+                 "the continuous-time values differ (docs/verify_imp.md)")
     step = options.step if options is not None else None
     notes.append("co-simulation step: " + (f"{step:g} s" if step else "default 2 deg") +
                  "; at the default step the co-simulation is first order in the step and known "

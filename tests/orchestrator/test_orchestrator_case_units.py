@@ -103,6 +103,13 @@ def test_orchestrator_case_phase_block_power_and_amplitudes():
     assert block["tip"]["w_over_R"]["mean"] == pytest.approx(0.05, rel=1e-12)
     assert block["tip"]["w_over_R"]["peak_to_peak"] == pytest.approx(0.02, rel=1e-4)
     assert block["tip"]["phi_rad"]["mean"] == pytest.approx(-0.01, rel=1e-9)
+    # with the Rotor's contract loads loads.* (F_blades + M_r a_hub) present, the summary's hub
+    # loads are those, not the interface loads hub.* (which depend on the interface mass)
+    for k, name in enumerate(("Fx", "Fy", "Fz", "Mx", "My", "Mz")):
+        cols[f"{ROTOR}.loads.{name}"] = (k + 1) * 70.0 * np.cos(w * t)
+    block = phase_block(cols, nb, omega, radius)
+    assert block["hub_loads_nbrev"]["Mz_Nm"] == pytest.approx(420.0, rel=1e-12)
+    assert block["hub_loads_nbrev"]["Fx_N"] == pytest.approx(70.0, rel=1e-12)
 
 
 def test_orchestrator_case_sweep_specifications():
@@ -138,3 +145,14 @@ def test_orchestrator_case_mu_list_reversed_range_names_the_rule():
             parse_mu_list(spec)
     with pytest.raises(CaseError, match="is not START:STOP:STEP"):
         parse_mu_list("0.1:0.4")
+
+
+def test_orchestrator_case_interface_mass_option():
+    """``CaseOptions.interface_mass``: the two cuts or None; anything else names the option."""
+    from orchestrator.case.runner import INTERFACE_MASS_FLAGS, CaseOptions
+
+    assert INTERFACE_MASS_FLAGS == {"instantaneous": 1, "rigid": 2}
+    for value in (None, "instantaneous", "rigid"):
+        CaseOptions(interface_mass=value).validate()
+    with pytest.raises(ValueError, match="interface_mass"):
+        CaseOptions(interface_mass="elastic").validate()

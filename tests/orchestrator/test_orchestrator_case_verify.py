@@ -285,3 +285,182 @@ def test_verify_records_a_failed_harmonic_balance_and_goes_on(tmp_path):
     assert {r.mu for r in result["rows"]} == {0.3}
     md = (tmp_path / "out" / "verify.md").read_text()
     assert "mu = 0.4: the harmonic balance failed (did not converge" in md
+
+
+# --------------------------------------------------------------- the IMP's sampled condition
+
+SENSORS9 = tuple(f"{s}.{a}" for s in ("pilot", "midcabin", "rearcabin") for a in ("ax", "ay",
+                                                                                  "az"))
+
+
+@pytest.fixture(scope="module")
+def fuselage_loop():
+    """The reference fuselage (rotor as its interface mass), a 4/rev hub-load disturbance
+    generated inside the sampled plant (exact), and its actuator -> output data."""
+    from fmus.controller import CommonParameters, DesignPlant
+    from fmus.controller.closed_loop import DisturbedPlant
+    from fmus.fuselage import build_reference_fuselage
+
+    model = build_reference_fuselage()
+    plant = DesignPlant.from_model(model.state_space)
+    common = CommonParameters()
+    outputs = tuple(dict.fromkeys((*SENSORS9, "cg.ax", "acttip1.az", "act.d2")))
+    dist = {"hub.Fz": 1500.0, "hub.Fx": 400.0 - 300.0j, "hub.My": 800.0j}
+    dplant = DisturbedPlant(plant, dist, common.omega_d, common.dt, outputs=outputs)
+    return model.state_space, plant, common, dplant, outputs
+
+
+def _imp(plant, common, target, transfer=None):
+    from fmus.controller import design_controller, regulation_problem
+
+    problem = regulation_problem(plant, regulated="sensors", sensors=SENSORS9, common=common,
+                                 target=target, design_transfer=transfer)
+    return design_controller("imp", problem)
+
+
+def _solve_continuous(spec, plant, dplant, outputs, omega):
+    """Continuous-time steady state of the condition ``spec`` on the fuselage alone:
+    ``Y_c = Y_c0 + G(j omega) U_c`` (exact), ``gd^H W Y_c + R U_c = 0`` on the sensors."""
+    from fmus.controller.regulation import ACTUATORS
+
+    G = plant.select(ACTUATORS, outputs).frequency_response(omega)
+    y0 = dplant.baseline_phasors
+    isens = [outputs.index(s) for s in spec.sensors]
+    A = spec.design_transfer.conj().T @ spec.W
+    U_c = -np.linalg.solve(A @ G[isens] + spec.R, A @ y0[isens])
+    return y0 + G @ U_c, U_c
+
+
+@pytest.mark.parametrize("target, perturbed", [("sampled", False), ("sampled", True),
+                                               ("continuous", True)])
+def test_verify_sampled_imp_condition_is_the_sampled_data_loops_steady_state(
+        fuselage_loop, target, perturbed):
+    """Independent path: the exact periodic steady state of the sampled-data loop (fuselage
+    with a held, one-step-delayed command and an exact 4/rev disturbance, the IMP's linear
+    model; ``closed_loop_matrix``) equals the continuous-time solution of the condition
+    ``imp_control_spec(..., "sampled")`` mapped to samples by the ``SamplingModel`` (command
+    samples U_c/H, output samples Y_c + Delta U_s), for both targets and with a design
+    transfer that is not the plant's; the old continuous reading of the condition does not
+    (target "sampled")."""
+    from fmus.controller.closed_loop import closed_loop_matrix
+    from orchestrator.case.verify import SamplingModel, imp_control_spec
+
+    ss, plant, common, dplant, outputs = fuselage_loop
+    transfer = None
+    if perturbed:   # a design transfer 20 % and 15 deg off the plant's own
+        from fmus.controller.regulation import ACTUATORS
+
+        G = plant.select(ACTUATORS, SENSORS9).frequency_response(common.omega_d)
+        transfer = 1.2 * np.exp(0.26j) * G
+    ctrl = _imp(plant, common, target, transfer)
+    _, Y_s, U_s = closed_loop_matrix(dplant, ctrl.linear_model(), SENSORS9)
+    sampling = SamplingModel.of(ss, outputs, common.dt, common.omega_d)
+    spec = imp_control_spec(ctrl, sampling, "sampled")
+    Y_c, U_c = _solve_continuous(spec, plant, dplant, outputs, common.omega_d)
+    U_pred = U_c / sampling.hold
+    Y_pred = Y_c + sampling.delta @ U_pred
+    assert np.abs(U_pred - U_s).max() < 1e-8 * np.abs(U_s).max()
+    assert np.abs(Y_pred - Y_s).max() < 1e-8 * np.abs(Y_s).max()
+    # the continuous reading G_d^H W Y_c + R U_c = 0: another steady state for the target
+    # "sampled" (the co-simulation's controllers); for the target "continuous" the same one up
+    # to the weight R (R U_c against R U_s = R U_c / H)
+    spec_c = imp_control_spec(ctrl, sampling, "continuous")
+    _, U_cc = _solve_continuous(spec_c, plant, dplant, outputs, common.omega_d)
+    off = np.abs(U_cc / sampling.hold - U_s).max() / np.abs(U_s).max()
+    assert off > 0.05 if target == "sampled" else off < 1e-4
+
+
+def test_verify_sampled_amplitudes_use_the_sample_semantics():
+    """``sampled_amplitudes``: station accelerations and strokes |Y_c + Delta U_c/H| [g, m],
+    forces |U_c/H| [N], everything else unchanged."""
+    from orchestrator.case.verify import SamplingModel, sampled_amplitudes
+
+    class Stand:
+        actuator_phasors = np.array([1000.0, 2000.0j, -500.0, 0.0])
+        phasors = {"cg.ax": 0.5 + 0.5j, "act.d3": 1e-4}
+
+        def output_phasor(self, name):
+            return self.phasors[name]
+
+        def amplitudes(self):
+            return {"hub_loads_nbrev.Fz_N": 7.0, "accel_nbrev_g.cg.x": -1.0,
+                    "actuators.stroke_m.3": -1.0, "actuators.force_N.1": -1.0}
+
+    hold = 0.99 - 0.1j
+    delta = np.array([[1e-4, 0, 0, 0], [0, 0, 2e-8j, 0]], dtype=complex)
+    amps = sampled_amplitudes(Stand(), SamplingModel(("cg.ax", "act.d3"), delta, hold))
+    u_s = Stand.actuator_phasors / hold
+    assert amps["accel_nbrev_g.cg.x"] == pytest.approx(abs(0.5 + 0.5j + 1e-4 * u_s[0]) /
+                                                       9.80665, rel=1e-12)
+    assert amps["actuators.stroke_m.3"] == pytest.approx(abs(1e-4 + 2e-8j * u_s[2]), rel=1e-12)
+    assert [amps[f"actuators.force_N.{i}"] for i in range(1, 5)] == pytest.approx(np.abs(u_s))
+    assert amps["hub_loads_nbrev.Fz_N"] == 7.0
+    # with the interface-mass aliasing of the hub loads: |F_c + M_r Delta_hub U_s|
+    Stand.hub_load_coefficients = np.zeros((5, 6))
+    Stand.hub_load_coefficients[1, 2], Stand.hub_load_coefficients[2, 2] = 30.0, 40.0
+    hub_delta = np.zeros((6, 4), dtype=complex)
+    hub_delta[2, 0] = 0.01j
+    amps = sampled_amplitudes(Stand(), SamplingModel(("cg.ax", "act.d3"), delta, hold,
+                                                     hub_delta))
+    assert amps["hub_loads_nbrev.Fz_N"] == pytest.approx(abs(30.0 - 40.0j + 0.01j * u_s[0]),
+                                                         rel=1e-12)
+    assert amps["hub_loads_nbrev.Fx_N"] == 0.0
+
+
+def test_verify_hub_aliasing_is_the_interface_mass_times_the_sampled_hub_acceleration(
+        fuselage_loop):
+    """``SamplingModel.of(..., interface_mass)``: ``hub_delta = M_r Delta`` of the hub
+    accelerations, the same rows as asked directly."""
+    from orchestrator.case.verify import HUB_ACCELERATIONS, SamplingModel
+
+    ss, _, common, _, outputs = fuselage_loop
+    mass = np.diag([100.0, 100.0, 100.0, 400.0, 400.0, 800.0])
+    mass[0, 4] = mass[4, 0] = 30.0
+    with_hub = SamplingModel.of(ss, outputs, common.dt, common.omega_d, interface_mass=mass)
+    direct = SamplingModel.of(ss, HUB_ACCELERATIONS, common.dt, common.omega_d)
+    assert np.allclose(with_hub.hub_delta, mass @ direct.delta, rtol=1e-12, atol=0.0)
+    assert np.array_equal(with_hub.delta, SamplingModel.of(ss, outputs, common.dt,
+                                                           common.omega_d).delta)
+
+
+def test_verify_imp_condition_rejects_an_unknown_condition(fuselage_loop):
+    from orchestrator.case.errors import CaseError
+    from orchestrator.case.verify import SamplingModel, imp_control_spec
+
+    ss, plant, common, _, outputs = fuselage_loop
+    sampling = SamplingModel.of(ss, outputs, common.dt, common.omega_d)
+    with pytest.raises(CaseError, match="condition = 'exact' is outside the valid set"):
+        imp_control_spec(_imp(plant, common, "sampled"), sampling, "exact")
+
+
+def test_verify_harmonic_balance_meets_the_imps_condition_on_samples():
+    """One real coupled solve with the sampled-data condition (complex R in the ControlSpec):
+    the HB's command and sensor phasors, mapped to samples (U_s = U_c/H, Y_s = Y_c + Delta
+    U_s), satisfy the controller's own condition M Y_s + R U_s = 0 (target "sampled")."""
+    from fmus.controller import CommonParameters, DesignPlant, design_controller, regulation_problem
+    from orchestrator.case.verify import SAMPLED_OUTPUTS, SamplingModel, imp_control_spec
+    from reference import CoupledOptions, build_case, solve_coupled
+
+    case = build_case(0.3)
+    plant = DesignPlant.from_model(case.fuselage.state_space)
+    common = CommonParameters()
+    ctrl = design_controller("imp", regulation_problem(plant, regulated="sensors",
+                                                       sensors=SENSORS9, common=common))
+    sampling = SamplingModel.of(case.fuselage.state_space, SAMPLED_OUTPUTS, common.dt,
+                                common.omega_d, interface_mass=case.model.interface_mass)
+    spec = imp_control_spec(ctrl, sampling)
+    assert np.iscomplexobj(spec.R)
+    options = CoupledOptions(trim="fixed")
+    base = solve_coupled(case=case, options=options)
+    sol = solve_coupled(case=case, options=options, control=spec, initial=base)
+    assert np.iscomplexobj(sol.control.R)
+    u_s = sol.actuator_phasors / sampling.hold
+    y_s = (np.array([sol.output_phasor(s) for s in SENSORS9])
+           + sampling.rows(SENSORS9) @ u_s)
+    M, _ = ctrl.problem.gains()
+    e = M @ y_s + ctrl.problem.R @ u_s
+    assert np.abs(e).max() < 1e-8 * np.linalg.norm(M, 2) * np.abs(y_s).max()
+    # a design on the rigid-mass airframe (this test's) reduces the coupled sensors less than
+    # the coupled design of `acsr build` would (measured 0.62 of the baseline norm)
+    y0 = np.array([base.output_phasor(s) for s in SENSORS9])
+    assert np.linalg.norm(y_s) < 0.75 * np.linalg.norm(y0)

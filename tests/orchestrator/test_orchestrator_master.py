@@ -63,7 +63,8 @@ def test_orchestrator_extrapolation_second_order(systems, motion_motion_ssp, alg
 
 @pytest.mark.parametrize("accelerator,hold,sweep", [
     ("iqn-ils", "end", "gauss-seidel"), ("aitken", "end", "gauss-seidel"),
-    ("iqn-ils", "mid", "gauss-seidel"), ("iqn-ils", "end", "jacobi")])
+    ("iqn-ils", "mid", "gauss-seidel"), ("iqn-ils", "end", "jacobi"),
+    ("newton", "end", "gauss-seidel"), ("newton", "end", "jacobi"), ("newton", "mid", "jacobi")])
 @pytest.mark.parametrize("partition", ["force_motion", "motion_motion"])
 def test_orchestrator_iterative_matches_monolithic(systems, force_motion_ssp, motion_motion_ssp,
                                                    partition, accelerator, hold, sweep):
@@ -127,14 +128,20 @@ def test_orchestrator_loop_gain_two_gauss_seidel_diverges(systems, gain2_ssp):
     reference = systems.discrete_coupled_solution(systems.FORCE_MOTION, h, round(stop / h),
                                                   m_r=m_r)
     exact = systems.exact_solution(np.arange(round(stop / h) + 1) * h, m_r=m_r)
-    for options in ({}, {"accelerator": "aitken"}):  # default: auto, IQN-ILS
+    iterations = {}
+    for options in ({}, {"accelerator": "aitken"}, {"accelerator": "newton"}):  # default: IQN-ILS
         result = simulate(gain2_ssp, stop, h, log=None, **options)
+        stats = result.stats
+        iterations[options.get("accelerator", "iqn-ils")] = stats.iterations_total / stats.steps
         assert result.stats.algorithm == "iterative"
         assert result.stats.not_converged_steps == 0
         assert systems.relative_error(result, exact) < 0.01
         sim = systems.signals(result)
         rel = np.max(np.abs(sim - reference), axis=0) / np.max(np.abs(reference), axis=0)
         assert np.all(rel < 1e-6), (options, rel)
+    # the fixed-Jacobian Newton solves this linear interface in one correction (two passes per
+    # step, a third only where the finite-difference Jacobian's 1e-6 error shows at rtol 1e-8)
+    assert iterations["newton"] <= 3.0 < iterations["aitken"], iterations
 
 
 def test_orchestrator_parameter_binding_applied(systems, fmus, tmp_path):

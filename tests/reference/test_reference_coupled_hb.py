@@ -20,7 +20,8 @@ def _worst(ref, other, skip=()):
 
 def _check_hub_equilibrium(case, s):
     """Hub loads passed to the fuselage versus an explicit sum over ALL blades of the core's
-    root loads on a fine grid (not the solver's Nb x blade-1 shortcut) plus M_r a_hub."""
+    root loads on a fine grid (not the solver's Nb x blade-1 shortcut) plus M_a a_hub (the
+    case's interface mass)."""
     from fmus.rotor import FlightCondition
     from fmus.rotor.trim import gravity_in_hub
 
@@ -42,7 +43,7 @@ def _check_hub_equilibrium(case, s):
     flight = FlightCondition(mu=s.mu, inflow=lam, theta0=th0, theta1c=th1c, theta1s=th1s,
                              gravity_hub=gravity_in_hub(a, ph, 9.80665))
     _, loads = hub_load_history(model, flight, s.periodic, n_fine, hub)
-    total = loads + hub(psi)[:, 12:18] @ model.interface_mass.T
+    total = loads + hub(psi)[:, 12:18] @ case.interface_mass.T
     coef = fourier_coefficients(total, 2 * nb)
     ref = s.hub_load_coefficients
     peak = np.hypot(ref[1], ref[2]).max()
@@ -113,7 +114,8 @@ def test_fuselage_mode_convergence_baseline(case_03, baseline_03):
     """Raising the fuselage elastic modes N_e by 10 changes the baseline amplitudes < 0.1 %."""
     n_e = len(case_03.fuselage.frequencies_hz) - 6
     case = ReferenceCase(case_03.params, case_03.model, case_03.isolated,
-                         build_case(0.3, n_elastic_modes=n_e + 10).fuselage, 0.0)
+                         build_case(0.3, n_elastic_modes=n_e + 10).fuselage, 0.0,
+                         case_03.interface_mass)
     other = solve_coupled(case=case)
     key, rel = _worst(baseline_03.amplitudes(), other.amplitudes())
     assert rel < 1e-3, (key, rel)
@@ -147,7 +149,8 @@ def test_coupled_trim_tends_to_isolated_on_a_rigid_massive_airframe(case_03):
     ss = case_03.fuselage.state_space
     stiff = dataclasses.replace(ss, B=ss.B * 1e-6, D=ss.D * 1e-6)
     fus = type("F", (), {"state_space": stiff})()
-    case = ReferenceCase(case_03.params, case_03.model, case_03.isolated, fus, 0.0)
+    case = ReferenceCase(case_03.params, case_03.model, case_03.isolated, fus, 0.0,
+                         case_03.interface_mass)
     s = solve_coupled(case=case)
     d = np.degrees(s.trim_vector[1:] - s.isolated_trim_vector[1:])
     assert np.abs(d).max() < 1e-5

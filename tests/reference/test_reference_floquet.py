@@ -53,7 +53,8 @@ def test_stiff_massive_airframe_reproduces_isolated_blade(case_03, baseline_03):
     ss = case_03.fuselage.state_space
     stiff = dataclasses.replace(ss, B=ss.B * 1e-6, D=ss.D * 1e-6)
     case = ReferenceCase(case_03.params, case_03.model, case_03.isolated,
-                         type("F", (), {"state_space": stiff})(), 0.0)
+                         type("F", (), {"state_space": stiff})(), 0.0,
+                         case_03.interface_mass)
     sol = solve_coupled(case=case)
     fr = floquet_analysis(case, sol, state_space=stiff, n_steps=48)
     iso = isolated_blade_floquet(case_03.model, case_03.isolated.flight,

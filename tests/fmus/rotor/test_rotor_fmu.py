@@ -31,6 +31,7 @@ from fmus.fmi.hosts import libcosim_available, run_libcosim
 from fmus.fmi.runner import FmuInstance
 from fmus.rotor import RotorParameters
 from fmus.rotor.fmu_adapter import (
+    CONTRACT_LOAD_OUTPUTS,
     DEFAULT_STEP,
     HUB_INPUTS,
     HUB_OUTPUTS,
@@ -203,7 +204,7 @@ def test_rotor_fmu_validates_and_declares_the_contract(rotor_fmu: Path) -> None:
     assert [v.name for v in md.modelVariables if v.causality == "input"] == HUB_NAMES
     outputs = {v.name: v for v in md.modelVariables if v.causality == "output"}
     expected = LOADS + TIP + TRIM + ["psi"] + [r[0] for r in TRIM_LOAD_OUTPUTS] + [
-        r[0] for r in IMASS_OUTPUTS]
+        r[0] for r in IMASS_OUTPUTS] + [r[0] for r in CONTRACT_LOAD_OUTPUTS]
     assert sorted(outputs) == sorted(expected)
     assert len([n for n in outputs if n.startswith("imass.m")]) == 36
     assert all(outputs[n].initial == "calculated" for n in expected)
@@ -213,6 +214,10 @@ def test_rotor_fmu_validates_and_declares_the_contract(rotor_fmu: Path) -> None:
                for u in md.initialUnknowns}
     assert set(unknowns) == set(expected)
     assert "mu" in initial["trim.theta0"] and "Nb" in initial["imass.m11"]
+    assert "interface_mass" in initial["imass.m11"] and "rho_air" in initial["imass.m11"]
+    split = by_name["interface_mass"]
+    assert split.type == "Integer" and split.causality == "parameter"
+    assert (split.start, split.min, split.max) == ("2", "1", "2")
     assert "Omega" not in initial["imass.m11"]  # the blades' mass does not depend on Omega
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
     assert float(md.defaultExperiment.stepSize) == pytest.approx(2 * DEG / OMEGA, rel=1e-15)
@@ -284,26 +289,46 @@ def test_rotor_fmu_simulate_defaults_trims_and_shows_nbrev(rotor_fmu: Path, nb: 
 
 def test_rotor_fmu_reproduces_the_core(rotor_fmu: Path, unzipped: str, default_trim,
                                        core: SimpleNamespace) -> None:
-    """fmpy-stepped FMU = core stepped directly, hub fixed and then moving: bitwise."""
+    """fmpy-stepped FMU = core stepped directly, hub fixed and then moving: bitwise, for both
+    interface masses (1: M_inst added back and output in imass.*; 2, the default: M_r); the
+    contract loads loads.* = F_blades + M_r a_hub in both."""
     params, model, trimmed = default_trim
-    sim = core.RotorSimulator.from_periodic(model, trimmed.flight, trimmed.periodic, 0.0)
-    steps = mixed_steps()
-    reference = []
-    for dt, hub in steps:
-        loads = sim.step(dt, hub)
-        reference.append(np.concatenate([loads, sim.tip_response(), [sim.psi]]))
-    reference = np.array(reference)
-    inst = instance(rotor_fmu, unzipped)
-    inst.initialize()
-    initial = inst.get(*LOADS)
-    imass = np.array(inst.get(*[r[0] for r in IMASS_OUTPUTS])).reshape(6, 6)
-    rows = run_fmu(inst, steps)
-    inst.close()
-    assert np.array_equal(initial, core.RotorSimulator.from_periodic(
-        model, trimmed.flight, trimmed.periodic, 0.0).hub_loads)
-    assert np.array_equal(imass, model.interface_mass)
-    assert imass[0, 0] == pytest.approx(params.rotor_mass)  # 109.29 kg
-    assert np.array_equal(rows, reference)
+    contract = [r[0] for r in CONTRACT_LOAD_OUTPUTS]
+    for flag, add_back in ((1, "instantaneous"), (2, "rigid")):
+        sim = core.RotorSimulator.from_periodic(model, trimmed.flight, trimmed.periodic, 0.0,
+                                                add_back=add_back)
+        steps = mixed_steps()
+        reference, rigid = [], []
+        for dt, hub in steps:
+            loads = sim.step(dt, hub)
+            reference.append(np.concatenate([loads, sim.tip_response(), [sim.psi]]))
+            rigid.append(sim.rigid_hub_loads)
+        reference = np.array(reference)
+        inst = instance(rotor_fmu, unzipped, **({} if flag == 2 else {"interface_mass": flag}))
+        inst.initialize()
+        initial = inst.get(*LOADS)
+        imass = np.array(inst.get(*[r[0] for r in IMASS_OUTPUTS])).reshape(6, 6)
+        rows, rows_contract = [], []
+        for dt, hub in steps:
+            inst.set_values(dict(zip(HUB_NAMES, hub, strict=True)))
+            inst.step(dt)
+            rows.append(inst.get(*WATCH))
+            rows_contract.append(inst.get(*contract))
+        rows = np.array(rows)
+        inst.close()
+        assert np.array_equal(initial, core.RotorSimulator.from_periodic(
+            model, trimmed.flight, trimmed.periodic, 0.0).hub_loads)
+        assert np.array_equal(rows, reference)
+        np.testing.assert_array_equal(rows_contract, rigid)
+        if flag == 1:
+            assert np.array_equal(imass, model.instantaneous_interface_mass)
+            assert np.all(np.diag(imass) < np.diag(model.interface_mass))
+            # the contract loads differ from the interface loads once the hub moves
+            assert np.abs(np.array(rows_contract)[-1] - rows[-1, :6]).max() > 1.0
+        else:
+            assert np.array_equal(imass, model.interface_mass)
+            assert imass[0, 0] == pytest.approx(params.rotor_mass)  # 109.29 kg
+            np.testing.assert_array_equal(rows_contract, rows[:, :6])
     # the hub motion really changes the loads (the inputs arrive in the core)
     fixed = core.RotorSimulator.from_periodic(model, trimmed.flight, trimmed.periodic, 0.0)
     still = np.array([fixed.step(dt, None) for dt, _ in steps])

@@ -127,3 +127,33 @@ def test_fuselage_stored_value_is_the_reference_rotors_instantaneous_mass(model)
 
     np.testing.assert_allclose(reference_instantaneous_interface_mass(),
                                model.instantaneous_interface_mass, rtol=1e-6, atol=1e-9)
+
+
+def test_add_back_matrix_and_contract_loads(model):
+    """``add_back`` as a (6, 6) matrix: M_r given as a matrix steps exactly like "rigid";
+    ``rigid_hub_loads`` is F_blades + M_r a_hub whatever the add-back (equal to ``hub_loads``
+    for the rigid one, ``hub_loads + (M_r - M_inst) a`` for the instantaneous one)."""
+    p = model.params
+    flight = FlightCondition(mu=0.3, inflow=0.04, theta0=math.radians(8.0))
+    q = np.zeros((p.Nb, model.n_dof))
+    dt = math.radians(2.0) / p.Omega
+    hub = np.zeros(18)
+    hub[12:18] = (0.3, -0.2, 1.0, 2.0, -1.5, 0.7)
+    runs = {}
+    for key, add_back in (("rigid", "rigid"), ("matrix", model.interface_mass),
+                          ("inst", "instantaneous")):
+        sim = RotorSimulator(model, flight, 0.0, q, q, add_back=add_back)
+        loads = [sim.step(dt, hub) for _ in range(5)]
+        runs[key] = (np.array(loads), sim.rigid_hub_loads, sim.hub_loads)
+    np.testing.assert_allclose(runs["matrix"][0], runs["rigid"][0], rtol=1e-13, atol=1e-9)
+    np.testing.assert_allclose(runs["rigid"][1], runs["rigid"][2], rtol=1e-13, atol=1e-9)
+    delta = (model.interface_mass - model.instantaneous_interface_mass) @ hub[12:18]
+    np.testing.assert_allclose(runs["inst"][1], runs["inst"][2] + delta, rtol=1e-12, atol=1e-8)
+    # the physics is the same: the blades' own loads agree whatever is added back
+    np.testing.assert_allclose(runs["inst"][1], runs["rigid"][1], rtol=1e-12, atol=1e-8)
+    with pytest.raises(RotorInputError, match="add_back"):
+        RotorSimulator(model, flight, 0.0, q, q, add_back=np.ones((3, 3)))
+    asym = np.array(model.interface_mass)
+    asym[0, 1] = 5.0
+    with pytest.raises(RotorInputError, match="add_back"):
+        RotorSimulator(model, flight, 0.0, q, q, add_back=asym)

@@ -1,0 +1,129 @@
+"""Why IMP and ACSR need different forces: design-model mismatch versus regulated channels.
+
+DESIGN.md section 5: with the same regulated channels, weights and an exact model, IMP, ACSR
+and HHC reach the same steady state, so a force difference comes from model mismatch or from
+what each regulates.  Here both schemes regulate the same channels (their FMUs' recorded
+sensor lists are compared) with the same weights ``W = I``, ``R = R_rel trace(G_d^H G_d)/4 I``
+and the same design transfer ``G_d`` (the coupled transfer at the design advance ratio).  Per
+advance ratio of the study, with the baseline phasors ``y_b`` of the regulated channels (from
+the baseline's ``timeseries.csv``) and the coupled transfer ``G_t(mu)`` of the harmonic-balance
+reference at that mu (the plant the design model stands for):
+
+* exact-model optimum (both schemes, no mismatch): ``u* = -(G_t^H G_t + R)^-1 G_t^H y_b``;
+* ACSR (one command from the baseline on the design model, no feedback):
+  ``u_A = -(G_d^H G_d + R)^-1 G_d^H y_b``;
+* IMP (integral action: the fixed point of ``G_d^H (y_b + G_t u) + R u = 0``):
+  ``u_I = -(G_d^H G_t + R)^-1 G_d^H y_b``.
+
+``|y_b + G_t u*|`` is what the exact-model optimum leaves on the regulated channels: with
+more channels than the four actuators it is not zero.
+
+The regulated-channel share of the difference is zero when the sensor lists agree; the rest is
+design-model mismatch, and the predictions ``u_A``, ``u_I`` say how much of the measured
+difference that mismatch explains.  The measured closed-loop change ``y_c - y_b`` against
+``G_t u_measured`` checks the transfer (and its phasor convention) on the co-simulation itself.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .loader import Phase, Study, case_info, read_last_revolutions
+
+
+@dataclass
+class Attribution:
+    """Force attribution at one advance ratio (forces: sum over the four actuators of the
+    Nb/rev amplitude [N])."""
+
+    mu: float
+    same_channels: bool
+    sensors: tuple[str, ...]
+    measured_imp_N: float
+    measured_acsr_N: float
+    exact_N: float
+    predicted_imp_N: float
+    predicted_acsr_N: float
+    design_mismatch: float
+    transfer_check: float
+    design_mu: float
+    exact_residual_g: float = 0.0
+    exact_residual_channel: str = ""
+
+
+def _record(phase: Phase) -> dict:
+    fmu = phase.summary["case"].get("controller_fmu")
+    if not fmu or not Path(fmu).is_file():
+        raise FileNotFoundError(f"controller FMU of {phase.folder} not found ({fmu})")
+    with zipfile.ZipFile(fmu) as archive:
+        return json.loads(archive.read("resources/controller.json"))
+
+
+def _phasors(phase: Phase, names: list[str], which: int,
+             fallback: Phase | None = None) -> np.ndarray:
+    """Nb/rev phasors of ``Fuselage.<names>`` over the last revolution of phase ``which`` of
+    the case's CSV (or of ``fallback``'s CSV when the case's has no such phase: a branched
+    controller's CSV holds its controlled phase only)."""
+    from orchestrator.case.harmonics import harmonic_phasors
+
+    info = case_info(phase)
+    cols = [f"Fuselage.{n}" for n in names]
+    revs = read_last_revolutions(phase.timeseries, cols, info["steps_per_rev"])
+    if which not in revs and fallback is not None:
+        revs = read_last_revolutions(fallback.timeseries, cols, info["steps_per_rev"])
+    rev = revs[which]
+    return np.array([complex(harmonic_phasors(rev[c], info["Nb"])) for c in cols])
+
+
+def attribute_forces(study: Study, blades: int = 4) -> list[Attribution]:
+    """One :class:`Attribution` per advance ratio with a baseline, an IMP and an ACSR case
+    (each with its ``timeseries.csv``).  Costs one coupled harmonic balance per mu (about
+    5-10 s each)."""
+    from orchestrator.build.controllers import coupled_design
+
+    rows = []
+    for (mu, nb), base in sorted(study.baselines.items()):
+        imp = study.controlled.get((mu, nb, "imp"))
+        acsr = study.controlled.get((mu, nb, "acsr"))
+        if nb != blades or imp is None or acsr is None:
+            continue
+        if base.timeseries is None or imp.timeseries is None or acsr.timeseries is None:
+            continue
+        rec_i, rec_a = _record(imp), _record(acsr)
+        sensors = tuple(rec_i["sensors"])
+        same = sensors == tuple(rec_a["sensors"]) and rec_i.get("R_relative") == rec_a.get(
+            "R_relative")
+        design_mu = float(rec_i.get("coupled", {}).get("mu", 0.3))
+        r_rel = float(rec_i.get("R_relative", 1e-3))
+        Gd = coupled_design(design_mu, n_blades=nb).matrix(sensors)
+        Gt = coupled_design(mu, n_blades=nb).matrix(sensors)
+        yb = _phasors(base, list(sensors), 0)
+        acts = [f"act.u{i}" for i in range(1, 5)]
+        u_imp = _phasors(imp, acts, 1)
+        yc_imp = _phasors(imp, list(sensors), 1)
+        yb_imp = _phasors(imp, list(sensors), 0, fallback=base)
+        u_acsr = _phasors(acsr, acts, 1)
+        R = r_rel * float(np.real(np.trace(Gd.conj().T @ Gd))) / 4 * np.eye(4)
+        u_star = -np.linalg.solve(Gt.conj().T @ Gt + R, Gt.conj().T @ yb)
+        u_a = -np.linalg.solve(Gd.conj().T @ Gd + R, Gd.conj().T @ yb)
+        u_i = -np.linalg.solve(Gd.conj().T @ Gt + R, Gd.conj().T @ yb)
+        resid = np.abs(yb + Gt @ u_star) / 9.80665           # [g] per regulated channel
+        dy = yc_imp - yb_imp
+        check = float(np.linalg.norm(dy - Gt @ u_imp) / max(np.linalg.norm(dy), 1e-300))
+        rows.append(Attribution(
+            mu=mu, same_channels=same, sensors=sensors,
+            measured_imp_N=float(np.sum(np.abs(u_imp))),
+            measured_acsr_N=float(np.sum(np.abs(u_acsr))),
+            exact_N=float(np.sum(np.abs(u_star))),
+            predicted_imp_N=float(np.sum(np.abs(u_i))),
+            predicted_acsr_N=float(np.sum(np.abs(u_a))),
+            design_mismatch=float(np.linalg.norm(Gt - Gd) / np.linalg.norm(Gd)),
+            transfer_check=check, design_mu=design_mu,
+            exact_residual_g=float(resid.max()),
+            exact_residual_channel=sensors[int(np.argmax(resid))]))
+    return rows
