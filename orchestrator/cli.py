@@ -137,6 +137,12 @@ def _cmd_build(args: argparse.Namespace) -> int:
     print(f"building the FMUs into {args.out}/", flush=True)
     results = build(args.out)
     print(f"{len(results)} FMUs built")
+    if not args.no_variants:
+        from orchestrator.build.system import build_variants
+
+        variants = build_variants(args.out)
+        print(f"{len(variants)} study variants built (5-blade controllers and system, "
+              "single-station IMP designs)")
     return 0
 
 
@@ -237,8 +243,9 @@ def _add_case_arguments(cmd: argparse.ArgumentParser) -> None:
                      choices=["iqn-ils", "aitken", "newton"],
                      help="iterative scheme's accelerator (default newton: fixed interface "
                      "Jacobian, about 2 passes per step; see docs/orchestrator.md)")
-    cmd.add_argument("--rtol", type=float, default=1e-4,
-                     help="iterative scheme: relative interface tolerance (default 1e-4)")
+    cmd.add_argument("--rtol", type=float, default=1e-6,
+                     help="iterative scheme: relative interface tolerance (default 1e-6; the "
+                     "5-blade rotor's Nb/rev loads are 1e-3 of the mean loads)")
     cmd.add_argument("--max-iterations", type=int, default=50,
                      help="iterative scheme: iterations per step (default 50)")
     cmd.add_argument("--steady-rtol", type=float, default=2e-3,
@@ -352,6 +359,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     build_cmd = sub.add_parser("build", help="build every FMU of the reference case")
     build_cmd.add_argument("--out", default="dist", help="output folder (default dist)")
+    build_cmd.add_argument("--no-variants", action="store_true",
+                           help="skip the paper study's variants (5-blade controllers and "
+                           "system, mid- and rear-cabin IMP designs; about 10-20 s)")
     build_cmd.set_defaults(func=_cmd_build)
 
     demo = sub.add_parser("demo", help="what `make demo` runs")

@@ -194,6 +194,7 @@ class Master:
         self.log = log or (lambda message: None)
         self.units: list[FmuUnit] = []
         self.loop_gain: LoopGain | None = None
+        self._jacobian_stale = False  # set when a component is replaced (Newton re-estimates)
         self.algorithm = options.algorithm
         self.time = self.system.start_time
         self._snapshots: list[Snapshot] = []
@@ -623,12 +624,17 @@ class Master:
         follow their sources, so the map is the Gauss-Seidel propagation ``(I - L)^-1 R``.
         Held rows (explicit components) are not part of the map.
         """
-        if self.loop_gain is None:
+        n_in = len(self.inputs)
+        gain = self.loop_gain
+        if gain is None or gain.jacobian.shape != (n_in, n_in) or self._jacobian_stale:
+            # none yet, or the wiring or a component changed since (replace_component)
             for unit in self.units:
                 unit.require_state("the Newton accelerator's interface Jacobian")
-            self.loop_gain = estimate_loop_gain(self)
-            self.log(self.loop_gain.describe(self.step))
-        jac = np.array(self.loop_gain.jacobian)
+            gain = estimate_loop_gain(self)
+            self.log(gain.describe(self.step))
+            self.loop_gain = gain
+            self._jacobian_stale = False
+        jac = np.array(gain.jacobian)
         jac[self.held_rows, :] = 0.0
         jac[:, self.held_rows] = 0.0
         j_uu = jac[np.ix_(unknown, unknown)]
@@ -800,6 +806,7 @@ class Master:
         self.system = dataclasses.replace(self.system, components=components, connections=cons,
                                           _workdir=workdir)
         self._layout()
+        self._jacobian_stale = True
         index = {n: i for i, n in enumerate(self.out_names)}
         for name_k, value in old_out.items():
             if not name_k.startswith(name + ".") and name_k in index:

@@ -105,7 +105,7 @@ class CaseOptions:
     step: float | None = None
     algorithm: str = "iterative"
     accelerator: str = "newton"
-    rtol_interface: float = 1e-4
+    rtol_interface: float = 1e-6
     max_iterations: int = 50
     steady_rtol: float = 2e-3
     confirm: int = 2

@@ -308,7 +308,8 @@ def fig_displacements(study: Study, out: Path, blades: int) -> Path | None:
         for i, ls in enumerate(("-", "--", ":", "-.")):
             _plot_series(ax, study, label, blades, _actuator_getter("stroke_m", i),
                          scale=1e3, suffix=f", W{i + 1}", ls=ls)
-    ax.legend(fontsize=7)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
     ax.set_title("strokes W1..W4 (net displacement)", fontsize=10)
     ax.set_xlabel("advance ratio mu [-]")
     ax.set_ylabel("stroke amplitude [mm]")

@@ -127,29 +127,45 @@ def test_orchestrator_report_html_conversion():
     assert "<td>1 | 2</td>" in page and "<th>a</th>" in page and "<li>item</li>" in page
 
 
-def test_orchestrator_report_station_figures_and_claim(study, tmp_path):
-    """Figs. 13/14 and the sensor-station claim from two single-station cases (here the IMP
-    case's summary relabelled as the ImpControllerMidcabin / ImpControllerRearcabin FMUs, the
-    rear-cabin one with its forces doubled): the claim's number is their measured difference."""
+def _synthetic_summary(mu: float, fmu: str, force: float) -> dict:
+    """A ``summary.json`` of the runner's schema with made-up numbers (for the report code)."""
+    from orchestrator.case.description import STATIONS
+
+    block = {"hub_loads_nbrev": {k: 100.0 for k in ("Fx_N", "Fy_N", "Fz_N", "Mx_Nm",
+                                                    "My_Nm", "Mz_Nm")},
+             "accel_nbrev_g": {st: {a: 0.01 for a in "xyz"} for st in STATIONS},
+             "actuators": {"force_N": [force] * 4, "stroke_m": [1e-5] * 4,
+                           "power_W": [force * 1e-3] * 4, "power_mean_W": [0.0] * 4,
+                           "power_total_W": force * 4e-3, "power_mean_total_W": 0.0},
+             "tip": {k: {"mean": 0.01, "peak_to_peak": 0.01}
+                     for k in ("w_over_R", "v_over_R", "phi_rad")}}
+    return {"case": {"mu": mu, "Nb": 4, "controller": fmu, "controller_fmu": fmu,
+                     "steps_per_rev": 180, "step_s": 2 * math.pi / 44.4 / 180},
+            "converged": True, "wall_s": 1.0, "baseline": block, "controlled": block,
+            "steady_state": {"baseline": {"revolutions": 10, "converged": True},
+                             "controlled": {"revolutions": 10, "converged": True}}}
+
+
+def test_orchestrator_report_station_figures_and_claim(tmp_path):
+    """Figs. 13/14 and the sensor-station claim from two single-station cases (flat layout,
+    controllers named by their FMUs, rear-cabin forces twice the mid-cabin ones): the claim's
+    number is their relative difference, |1 - 2| / 1.5 = 67 %."""
     from orchestrator.report.claims import evaluate
     from orchestrator.report.figures import all_figures
 
-    src = load_study(study / "sweep")
     flat = tmp_path / "stations"
-    for (mu, _nb, _label), phase in src.controlled.items():
-        for stem, factor in (("ImpControllerMidcabin", 1.0), ("ImpControllerRearcabin", 2.0)):
-            summary = json.loads((phase.folder / "summary.json").read_text())
-            summary["case"]["controller"] = f"/x/{stem}.fmu"
-            summary["case"]["controller_fmu"] = f"/x/{stem}.fmu"
-            act = summary["controlled"]["actuators"]
-            act["force_N"] = [f * factor for f in act["force_N"]]
+    for mu in (0.2, 0.3):
+        for stem, force in (("ImpControllerMidcabin", 1000.0), ("ImpControllerRearcabin",
+                                                                2000.0)):
             folder = flat / f"mu{mu:.3f}_{stem}"
             folder.mkdir(parents=True)
-            (folder / "summary.json").write_text(json.dumps(summary))
+            (folder / "summary.json").write_text(json.dumps(
+                _synthetic_summary(mu, f"/x/{stem}.fmu", force)))
     st = load_study(flat)
     assert {c for _, _, c in st.controlled} == {"imp-midcabin", "imp-rearcabin"}
     figs = all_figures(st, tmp_path / "img", mesh=False)
     assert {"fig13", "fig14"} <= set(figs)
     row = evaluate(st, 4)[10]
     assert row.holds == "no"
-    assert row.measured.startswith("force 67%")        # |1 - 2| / 1.5
+    assert row.measured.startswith("force 67% (mu = 0.")
+    assert ", power 67% (mu = 0." in row.measured
