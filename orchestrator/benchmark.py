@@ -271,9 +271,11 @@ def libcosim_series(system: str | Path, step_ns: int, n_steps: int, signals: Seq
 # os._exit after the result: libcosim's teardown with pythonfmu FMUs can abort the process
 # ("corrupted double-linked list") after a refused step; the results are complete by then
 _CHILD = ("import json, os, sys; from orchestrator.benchmark import libcosim_series; "
-          "print('RESULT ' + json.dumps(libcosim_series(sys.argv[1], int(sys.argv[2]), "
+          "from orchestrator.benchmark import own_peak_rss_kb; "
+          "r = libcosim_series(sys.argv[1], int(sys.argv[2]), "
           "int(sys.argv[3]), [s for s in sys.argv[4].split(',') if s], sys.argv[5], "
-          "int(sys.argv[6]))), flush=True); sys.stderr.flush(); os._exit(0)")
+          "int(sys.argv[6])); r['peak_rss_kb'] = own_peak_rss_kb(); "
+          "print('RESULT ' + json.dumps(r), flush=True); sys.stderr.flush(); os._exit(0)")
 
 
 def libcosim_series_in_child(system: str | Path, step_ns: int, n_steps: int,
@@ -304,10 +306,37 @@ def libcosim_series_in_child(system: str | Path, step_ns: int, n_steps: int,
     return result
 
 
+#: Key of a child's RESULT line carrying its own peak resident memory [kB] (see
+#: :func:`own_peak_rss_kb`); :func:`run_child_json` prefers it to ``ru_maxrss``.
+PEAK_RSS_KEY = "peak_rss_kb"
+
+
+def own_peak_rss_kb() -> int:
+    """Peak resident memory of this process's own address space [kB] (``VmHWM``).
+
+    ``ru_maxrss`` of a child started by fork + exec is at least the parent's resident size at
+    the fork (Linux keeps the old address space's high-water mark across exec), so a large
+    parent (a test worker) inflates it; ``VmHWM`` in ``/proc/self/status`` belongs to the new
+    address space alone.  Falls back to ``getrusage`` where ``/proc`` is missing.
+    """
+    try:
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    import resource
+
+    return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+
+
 def run_child_json(cmd: Sequence[str], timeout_s: float, what: str,
                    env: dict[str, str] | None = None) -> tuple[dict, int]:
     """Run ``cmd``, wait for it with ``os.wait4`` and return the JSON of its last stdout line
-    starting ``RESULT `` and its peak resident memory (``ru_maxrss`` of that child alone) [kB].
+    starting ``RESULT `` and its peak resident memory [kB]: the result's ``peak_rss_kb`` when
+    the child reports it (:func:`own_peak_rss_kb`, exact), else ``ru_maxrss`` of that child
+    (an upper bound: it includes the parent's resident size at the fork).
 
     Raises
     ------
@@ -339,4 +368,6 @@ def run_child_json(cmd: Sequence[str], timeout_s: float, what: str,
     if proc.returncode != 0 or not lines:
         raise RuntimeError(f"{what} failed (exit {proc.returncode}): "
                            + " | ".join(stderr.strip().splitlines()[-3:]))
-    return json.loads(lines[-1][len("RESULT "):]), int(usage.ru_maxrss)
+    result = json.loads(lines[-1][len("RESULT "):])
+    peak = result.pop(PEAK_RSS_KEY, None) if isinstance(result, dict) else None
+    return result, int(peak) if peak is not None else int(usage.ru_maxrss)

@@ -806,7 +806,9 @@ class Master:
         self.system = dataclasses.replace(self.system, components=components, connections=cons,
                                           _workdir=workdir)
         self._layout()
-        self._jacobian_stale = True
+        # the Newton Jacobian holds an explicit component's rows and columns at zero, so only
+        # a replaced iterated component (or a new wiring: new shape) makes it stale
+        self._jacobian_stale = name not in (self.options.explicit or [])
         index = {n: i for i, n in enumerate(self.out_names)}
         for name_k, value in old_out.items():
             if not name_k.startswith(name + ".") and name_k in index:

@@ -393,8 +393,11 @@ def main(argv: Sequence[str] | None = None) -> int:
               "first)")
         return 2
     if args.child:
+        from orchestrator.benchmark import PEAK_RSS_KEY, own_peak_rss_kb
+
         result = measure_case(args.system, args.folder, args.mu, args.controller, args.revs,
                               args.algorithm)
+        result[PEAK_RSS_KEY] = own_peak_rss_kb()
         print("RESULT " + json.dumps(result), flush=True)
         return 0
     if not 21 <= args.libcosim_steps <= 10**6:

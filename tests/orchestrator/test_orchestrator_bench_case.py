@@ -71,11 +71,15 @@ def test_orchestrator_bench_case_call_log_counts_every_fmi_call(gain2_ssp, algor
 
 
 def test_orchestrator_bench_case_peak_memory_is_the_childs():
-    code = ("import numpy as np, json; a = np.ones(20_000_000); "
-            "print('RESULT ' + json.dumps({'sum': float(a.sum())}))")
+    code = ("import numpy as np, json; from orchestrator.benchmark import own_peak_rss_kb; "
+            "a = np.ones(20_000_000); "
+            "print('RESULT ' + json.dumps({'sum': float(a.sum()), "
+            "'peak_rss_kb': own_peak_rss_kb()}))")
     result, maxrss_kb = run_child_json([sys.executable, "-c", code], 120, "memory child")
     assert result == {"sum": 2e7}
-    assert 160.0 <= maxrss_kb / 1024 < 400.0  # 160 MB of float64 touched, plus numpy
+    # 160 MB of float64 touched, plus the interpreter and numpy; the child's own high-water
+    # mark, not ru_maxrss, which includes this (possibly large) test worker's size at the fork
+    assert 160.0 <= maxrss_kb / 1024 < 400.0
     with pytest.raises(RuntimeError, match="failed .exit 3.: boom"):
         run_child_json([sys.executable, "-c", "import sys; sys.exit('boom') if 0 else "
                         "(print('boom', file=sys.stderr), sys.exit(3))"], 60, "failing child")
