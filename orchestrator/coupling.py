@@ -121,18 +121,19 @@ class InterfaceNewton:
 
     With ``J = dH/du`` (the Jacobian of the fixed-point map over the unknowns, in their units),
     every iteration solves ``(I - J) du = H(u) - u``.  ``J`` is set once per run by
-    :meth:`set_jacobian`; its LU factors are reused for every step.  Exact in one iteration for
-    a linear interface; the contraction per iteration is the relative error of ``J``.
+    :meth:`set_jacobian`; the inverse of ``I - J`` is reused for every step.  Exact in one
+    iteration for a linear interface; the contraction per iteration is the relative error of
+    ``J``.
     """
 
     name = "newton"
 
     def __init__(self) -> None:
-        self._lu: tuple[np.ndarray, np.ndarray] | None = None
+        self._inverse: np.ndarray | None = None
         self.size = 0
 
     def set_jacobian(self, jacobian: np.ndarray) -> None:
-        """Factor ``I - J`` for the run (``J``: square, over the unknowns).
+        """Invert ``I - J`` for the run (``J``: square, over the unknowns).
 
         Raises
         ------
@@ -147,24 +148,26 @@ class InterfaceNewton:
             raise ValueError("jacobian has non-finite entries")
         self.size = len(jac)
         if self.size == 0:
-            self._lu = None
+            self._inverse = None
             return
         matrix = np.eye(self.size) - jac
         if np.linalg.cond(matrix) > 1e12:
             raise ValueError("I - J is singular (condition number > 1e12): the interface has "
                              "no unique solution; use the aitken or iqn-ils accelerator")
-        self._lu = sla.lu_factor(matrix)
+        # the explicit inverse (one small matrix-vector product per iteration, a few us;
+        # an LU solve through scipy costs about 10 us of call overhead at this size)
+        self._inverse = sla.inv(matrix)
 
     def start_step(self) -> None:
         """Nothing to forget: the Jacobian is kept for the run."""
 
     def next(self, u: np.ndarray, h: np.ndarray, scale: np.ndarray) -> np.ndarray:
         """Newton update of ``u`` from its image ``h = H(u)`` (``scale`` is not needed)."""
-        if self._lu is None:
+        if self._inverse is None:
             if self.size == 0:
                 return h
             raise RuntimeError("InterfaceNewton.set_jacobian was not called")
-        return u + sla.lu_solve(self._lu, h - u)
+        return u + self._inverse @ (h - u)
 
 
 def make_accelerator(name: str, omega0: float = 0.5,
