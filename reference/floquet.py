@@ -235,6 +235,28 @@ class _LinearisedCoupledSystem:
 
 
 MAX_STEP_DEG = 1.0
+#: Largest |eigenvalue| x step of the fuselage model the RK4 transition may take [-]: RK4 is
+#: stable to 2.8 on the imaginary axis; 1.5 keeps the default model at 1 deg steps (its fastest
+#: eigenvalue gives 1.26 there) and the fastest, heavily damped modes of larger models stable.
+MAX_OMEGA_STEP = 1.5
+
+
+def stable_step_deg(state_space, omega: float) -> float:
+    """Azimuth step of the RK4 transition [deg]: :data:`MAX_STEP_DEG`, or less where the
+    fuselage model's fastest eigenvalue would make ``|lambda| h`` exceed
+    :data:`MAX_OMEGA_STEP` (a model with many elastic modes; default models need 1 deg).
+
+    Parameters
+    ----------
+    state_space : StateSpaceModel
+        The fuselage model (its ``A`` [1/s]).
+    omega : float
+        Rotor speed [rad/s].
+    """
+    fastest = float(np.max(np.abs(np.linalg.eigvals(np.asarray(state_space.A, dtype=float)))))
+    if not np.isfinite(fastest) or fastest <= 0.0:
+        return MAX_STEP_DEG
+    return min(MAX_STEP_DEG, np.degrees(MAX_OMEGA_STEP * omega / fastest))
 """Default largest RK4 azimuth step [deg]: heavily damped coupled modes (decay rates up to
 ~1000 1/s, i.e. ~20 per rad of psi) need it for RK4 stability (2 deg is unstable for Nb = 5)."""
 
@@ -266,6 +288,7 @@ def floquet_analysis(case, solution, state_space=None, n_steps: int | None = Non
     """
     ss = case.fuselage.state_space if state_space is None else state_space
     nb = int(case.params.Nb)
+    max_step_deg = stable_step_deg(ss, float(case.params.Omega))
     n_sub = 1
     if controller is not None:
         dt_deg = np.degrees(float(controller.dt) * float(case.params.Omega))
@@ -274,10 +297,10 @@ def floquet_analysis(case, solution, state_space=None, n_steps: int | None = Non
         if abs(samples - n_samples) > 1e-6 or n_samples < 4:
             raise ValueError(f"controller dt = {controller.dt!r} s must divide the period "
                              f"2 pi / (Nb Omega) into at least 4 samples")
-        n_sub = int(np.ceil(dt_deg / MAX_STEP_DEG - 1e-9))
+        n_sub = int(np.ceil(dt_deg / max_step_deg - 1e-9))
         n_steps = n_samples * n_sub
     elif n_steps is None:
-        n_steps = int(np.ceil(360.0 / nb / MAX_STEP_DEG - 1e-9))
+        n_steps = int(np.ceil(360.0 / nb / max_step_deg - 1e-9))
     if not (isinstance(n_steps, int) and 8 <= n_steps <= 2000):
         raise ValueError(f"n_steps = {n_steps!r} is outside the valid range 8..2000")
     sensors = tuple(controller.sensor_names) if controller is not None else ()

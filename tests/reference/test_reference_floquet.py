@@ -108,3 +108,21 @@ def test_imp_loop_floquet_matches_coupled_plant_prediction(case_03, baseline_03,
     assert len(growing) == int(np.sum(predicted < 0))
     if growing:
         assert abs(growing[0] - predicted[0]) < 0.2 * abs(predicted[0])
+
+
+def test_floquet_step_follows_the_fuselage_model_fastest_mode(case_03, floquet_03):
+    """A fuselage model with many elastic modes (97: a 12 x Nb/rev cut-off) has eigenvalues
+    that would make the 1-deg RK4 transition unstable; the step shrinks to keep |lambda| h <=
+    1.5, the regressive lag mode is still found and agrees with the default model's."""
+    from reference import CoupledOptions, build_case
+    from reference.floquet import MAX_OMEGA_STEP, stable_step_deg
+
+    big = build_case(0.3, n_elastic_modes=97)
+    step = stable_step_deg(big.fuselage.state_space, big.params.Omega)
+    fastest = np.max(np.abs(np.linalg.eigvals(big.fuselage.state_space.A)))
+    assert step < 1.0 and np.radians(step) / big.params.Omega * fastest <= MAX_OMEGA_STEP + 1e-12
+    assert stable_step_deg(case_03.fuselage.state_space, case_03.params.Omega) == 1.0
+    result = floquet_analysis(big, solve_coupled(case=big, options=CoupledOptions(trim="fixed")))
+    lag, lag_default = result.regressive_lag(), floquet_03.regressive_lag()
+    assert lag.decay_rate_per_s == pytest.approx(lag_default.decay_rate_per_s, rel=1e-3)
+    assert lag.frequency_hz == pytest.approx(lag_default.frequency_hz, rel=1e-4)
