@@ -342,19 +342,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     bench.add_argument("parts", nargs="*", help=f"any of {', '.join(BENCHMARKS)} (default all)")
     case_bench = bench.add_argument_group("the coupled case (`acsr bench case`)")
-    case_bench.add_argument("--system", default="dist/acsr_bo105.ssp",
-                            help="helicopter system (default dist/acsr_bo105.ssp)")
-    case_bench.add_argument("--mu", type=float, default=0.3, help="advance ratio (default 0.3)")
-    case_bench.add_argument("--controller", default="imp", help="controller (default imp)")
-    case_bench.add_argument("--revs", type=int, default=2,
-                            help="timed revolutions per phase (default 2)")
-    case_bench.add_argument("--algorithm", default=None,
-                            choices=["jacobi", "gauss-seidel", "iterative"],
-                            help="master algorithm (default: the case's, as `acsr run`)")
-    case_bench.add_argument("--libcosim-steps", type=int, default=120,
-                            help="libcosim steps, the first 20 untimed (default 120)")
-    case_bench.add_argument("--no-libcosim", action="store_true", help="skip libcosim")
-    case_bench.add_argument("--json", default=None, help="also write the figures to FILE")
+    from orchestrator.bench_options import add_case_bench_arguments
+
+    add_case_bench_arguments(case_bench)
     bench.set_defaults(func=_cmd_bench)
 
     build_cmd = sub.add_parser("build", help="build every FMU of the reference case")

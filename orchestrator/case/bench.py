@@ -48,6 +48,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from orchestrator.bench_options import add_case_bench_arguments
+
 #: FMU calls the master makes on a unit (``FmuUnit`` method names).
 CALLS = ("set_inputs", "do_step", "get_outputs", "get_state", "set_state", "free_state")
 
@@ -369,19 +371,7 @@ def format_table(r: dict) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """``acsr bench case``; returns the exit status."""
     parser = argparse.ArgumentParser(prog="acsr bench case", description=__doc__.split("\n")[0])
-    parser.add_argument("--system", default="dist/acsr_bo105.ssp",
-                        help="helicopter system (default dist/acsr_bo105.ssp)")
-    parser.add_argument("--mu", type=float, default=0.3, help="advance ratio (default 0.3)")
-    parser.add_argument("--controller", default="imp", help="controller (default imp)")
-    parser.add_argument("--revs", type=int, default=2,
-                        help="timed revolutions per phase (default 2)")
-    parser.add_argument("--algorithm", default=None,
-                        choices=["jacobi", "gauss-seidel", "iterative"],
-                        help="master algorithm (default: the case's, as `acsr run`)")
-    parser.add_argument("--libcosim-steps", type=int, default=120,
-                        help="libcosim steps, the first 20 untimed (default 120)")
-    parser.add_argument("--no-libcosim", action="store_true", help="skip libcosim")
-    parser.add_argument("--json", default=None, help="also write the figures to this file")
+    add_case_bench_arguments(parser)
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--folder", default=None, help=argparse.SUPPRESS)
     args = parser.parse_args(list(argv or []))
