@@ -57,7 +57,7 @@ from .runner import (
     case_setup,
     check_controller_blades,
     controller_for_blades,
-    disabled_placeholder_blades,
+    disabled_controller_blades,
     finish_summary,
     recorded_run,
     report_phases,
@@ -199,7 +199,7 @@ def run_branched_case(system_path: str | Path, out: str | Path, controllers: Seq
     base_ssp, _, trim = write_case_system(system_path, base_dir, options.mu, nb, "none",
                                           setup.step,
                                           rotor_values=rotor_interface_values(options))
-    placeholder_nb = disabled_placeholder_blades(base_ssp, nb)
+    disabled_nb = disabled_controller_blades(base_ssp, nb)
     ready = {}
     for label, resolved in resolved_ready.items():
         try:
@@ -222,8 +222,8 @@ def run_branched_case(system_path: str | Path, out: str | Path, controllers: Seq
         base_stats = _phase_stats(baseline, rev_time)
         base_summary = _summary(options, setup, "none", None, [baseline], {"baseline": base_stats},
                                 trim, init_s, system_path)
-        if placeholder_nb is not None:
-            base_summary["case"]["disabled_controller_Nb"] = placeholder_nb
+        if disabled_nb is not None:
+            base_summary["case"]["disabled_controller_Nb"] = disabled_nb
         title = f"mu = {options.mu:g}, Nb = {nb}"
         finish_summary(base_summary, [baseline], names, units, setup, options, base_dir,
                        f"{title}, baseline")

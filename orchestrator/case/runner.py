@@ -337,7 +337,7 @@ def check_controller_blades(name: str, system_path: str | Path, blades: int) -> 
                         "or pass one with --controller PATH.fmu")
 
 
-def disabled_placeholder_blades(case_ssp: Path, blades: int) -> int | None:
+def disabled_controller_blades(case_ssp: Path, blades: int) -> int | None:
     """Let the case's controller, disabled throughout, keep the blade count of its design.
 
     With ``--controller none`` the system's own controller FMU holds the controller slot
@@ -483,9 +483,9 @@ def run_case(system_path: str | Path, out: str | Path, options: CaseOptions | No
                                                  rotor_values=rotor_interface_values(options))
     if controller != options.controller:  # a blade-count variant of a built-in name
         resolved = replace(resolved, name=options.controller.strip().lower())
-    placeholder_nb = None
+    disabled_nb = None
     if resolved.record is None:
-        placeholder_nb = disabled_placeholder_blades(case_ssp, nb)
+        disabled_nb = disabled_controller_blades(case_ssp, nb)
     monitored_names, groups = monitored_channels()
     names: list[str] = []
     phases: list[_Phase] = []
@@ -523,8 +523,8 @@ def run_case(system_path: str | Path, out: str | Path, options: CaseOptions | No
         "initialisation_s": init_s,
         "steady_state": stats,
     }
-    if placeholder_nb is not None:
-        summary["case"]["disabled_controller_Nb"] = placeholder_nb
+    if disabled_nb is not None:
+        summary["case"]["disabled_controller_Nb"] = disabled_nb
     title = f"mu = {options.mu:g}, Nb = {nb}, controller {resolved.name}"
     finish_summary(summary, phases, names, units, setup, options, out, title)
     summary["wall_s"] = time.perf_counter() - wall0

@@ -8,29 +8,13 @@
 
 from __future__ import annotations
 
-import importlib.util
 import sys
-from pathlib import Path
 
 import pytest
 
 from orchestrator.benchmark import run_child_json
 from orchestrator.case.bench import _CallLog, _replay
 from orchestrator.master import Master, MasterOptions
-
-
-def _fixtures():
-    name = "orch_pytest_fixtures"
-    if name not in sys.modules:
-        path = Path(__file__).parent / "fixtures" / f"{name}.py"
-        spec = importlib.util.spec_from_file_location(name, path)
-        sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name]
-
-
-_fx = _fixtures()
-systems, fmus, gain2_ssp = _fx.systems, _fx.fmus, _fx.gain2_ssp
 
 
 @pytest.mark.parametrize("algorithm", ["jacobi", "iterative"])

@@ -3,27 +3,9 @@ limits are loose sanity bounds; the figures go to the docs from `acsr bench mast
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import numpy as np
 
 from orchestrator.benchmark import measure_noop_loop, measure_overhead
-
-
-def _fixtures():
-    name = "orch_pytest_fixtures"
-    if name not in sys.modules:
-        path = Path(__file__).parent / "fixtures" / f"{name}.py"
-        spec = importlib.util.spec_from_file_location(name, path)
-        sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name]
-
-
-_fx = _fixtures()
-systems, fmus, force_motion_ssp = _fx.systems, _fx.fmus, _fx.force_motion_ssp
 
 
 def test_orchestrator_benchmark_overhead(force_motion_ssp):

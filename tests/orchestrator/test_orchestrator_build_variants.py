@@ -4,10 +4,8 @@ coupled transfer, single-station IMP designs (3 channels, 4 actuators, unique th
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import shutil
-import sys
 import zipfile
 from pathlib import Path
 
@@ -18,21 +16,11 @@ from orchestrator.case.controllers import controller_file, system_file
 from orchestrator.case.errors import CaseError
 
 
-def _build_module():
-    name = "test_orchestrator_case_build"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, Path(__file__).parent /
-                                                      f"{name}.py")
-        sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name]
-
-
 @pytest.fixture(scope="module")
-def variants(tmp_path_factory) -> Path:
+def variants(tmp_path_factory, dist) -> Path:
     from orchestrator.build.system import build_variants
 
-    shared = _build_module().shared_dist()
+    shared = dist
     out = tmp_path_factory.mktemp("variants")
     for name in ("Rotor.fmu", "Fuselage.fmu", "ImpController.fmu"):
         shutil.copy(shared / name, out / name)

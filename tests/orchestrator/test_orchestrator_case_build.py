@@ -7,9 +7,6 @@ made once per test run, shared by the pytest-xdist workers through a lock file.
 
 from __future__ import annotations
 
-import fcntl
-import os
-import tempfile
 import zipfile
 from pathlib import Path
 
@@ -27,29 +24,6 @@ from orchestrator.case.description import (
     TRIM_LOADS,
 )
 from orchestrator.ssp import load_system
-
-
-def shared_dist() -> Path:
-    """Folder with every FMU and ``acsr_bo105.ssp``, built once per test run."""
-    run_id = os.environ.get("PYTEST_XDIST_TESTRUNUID", str(os.getpid()))
-    folder = Path(tempfile.gettempdir()) / f"acsr_case_tests_{run_id}"
-    folder.mkdir(exist_ok=True)
-    with open(folder / ".lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        try:
-            if not (folder / "done").is_file():
-                from orchestrator.build import build
-
-                build(folder / "dist", verbose=False)
-                (folder / "done").write_text("ok")
-        finally:
-            fcntl.flock(lock, fcntl.LOCK_UN)
-    return folder / "dist"
-
-
-@pytest.fixture(scope="session")
-def dist() -> Path:
-    return shared_dist()
 
 
 def test_orchestrator_case_system_file_is_valid_and_wired(dist):

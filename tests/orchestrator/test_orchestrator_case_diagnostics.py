@@ -5,11 +5,9 @@ controller's design loop matrix (docs/verify_imp.md section 3)."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 import os
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -71,20 +69,10 @@ def test_diagnostics_loop_transfer_bad_arguments_name_the_parameter(kwargs, word
         loop_transfer("no_such.ssp", **kwargs)
 
 
-def _build_module():
-    name = "test_orchestrator_case_build"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, Path(__file__).parent /
-                                                      f"{name}.py")
-        sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name]
-
-
 @pytest.mark.skipif(not os.environ.get("ACSR_SLOW"),
                     reason="opt-in (ACSR_SLOW=1): build, write a case and branch the "
                     "co-simulation five times, a few minutes")
-def test_diagnostics_held_transfer_matches_the_controllers_design_loop(tmp_path):
+def test_diagnostics_held_transfer_matches_the_controllers_design_loop(tmp_path, dist):
     """The co-simulation's sampled loop transfer from the command samples to the nine sensors
     (held, one step late) is the controller's design loop matrix ``G_e`` within 4 %
     (measured 1.6 % with the 30-revolution baseline of docs/verify_imp.md), and far from the
@@ -92,7 +80,6 @@ def test_diagnostics_held_transfer_matches_the_controllers_design_loop(tmp_path)
     from orchestrator.case.prepare import write_case_system
     from orchestrator.case.verify import load_fmu_controller
 
-    dist = _build_module().shared_dist()
     step = 2.0 * math.pi / OMEGA / 180
     case_ssp, _, _ = write_case_system(dist / "acsr_bo105.ssp", tmp_path, 0.3, 4, "imp", step)
     res = loop_transfer(str(case_ssp), baseline_revs=8, ramp_revs=2, revs=6, kinds=("held",))

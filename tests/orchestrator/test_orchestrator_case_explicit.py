@@ -4,29 +4,11 @@ every connection held, the iterative scheme is exactly Jacobi; with none, unchan
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from orchestrator.errors import MasterError
 from orchestrator.master import Master, MasterOptions, simulate
-
-
-def _fixtures():
-    name = "orch_pytest_fixtures"
-    if name not in sys.modules:
-        path = Path(__file__).parent / "fixtures" / f"{name}.py"
-        spec = importlib.util.spec_from_file_location(name, path)
-        sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name]
-
-
-_fx = _fixtures()
-systems, fmus, motion_motion_ssp = _fx.systems, _fx.fmus, _fx.motion_motion_ssp
 
 
 def test_orchestrator_case_explicit_component_couples_like_jacobi(motion_motion_ssp):

@@ -5,14 +5,12 @@ controller swap as a change of one component."""
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 import os
 import shutil
 import subprocess
 import sys
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,22 +18,6 @@ from lxml import etree
 
 from orchestrator.case.description import CONTROLLER, FUSELAGE, ROTOR, STATIONS
 from orchestrator.case.summary import G0
-
-
-def _build_module():
-    name = "test_orchestrator_case_build"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, Path(__file__).parent /
-                                                      f"{name}.py")
-        sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name]
-
-
-@pytest.fixture(scope="session")
-def dist() -> Path:
-    return _build_module().shared_dist()
-
 
 ACSR = [sys.executable, "-m", "orchestrator.cli"]
 

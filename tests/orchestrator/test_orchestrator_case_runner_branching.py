@@ -10,10 +10,8 @@ the baseline while disabled (a fresh instance at the snapshot would differ).
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -23,25 +21,6 @@ from orchestrator.errors import MasterError
 from orchestrator.master import Master, MasterOptions
 from orchestrator.results import RunResult
 from orchestrator.ssp import load_system, write_ssp
-
-
-def _load(name: str, path: Path):
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, path)
-        sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name]
-
-
-_HERE = Path(__file__).parent
-_fx = _load("orch_pytest_fixtures", _HERE / "fixtures" / "orch_pytest_fixtures.py")
-systems, fmus, force_motion_ssp = _fx.systems, _fx.fmus, _fx.force_motion_ssp
-
-
-@pytest.fixture(scope="session")
-def dist() -> Path:
-    return _load("test_orchestrator_case_build",
-                 _HERE / "test_orchestrator_case_build.py").shared_dist()
 
 
 def _concat(results: list[RunResult]) -> RunResult:

@@ -5,12 +5,10 @@ finished cases and re-tries only the failed ones (without re-running a finished 
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
@@ -26,21 +24,6 @@ from orchestrator.case.sweep import (
     sweep_groups,
 )
 from orchestrator.cli import build_parser
-
-
-def _build_module():
-    name = "test_orchestrator_case_build"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, Path(__file__).parent /
-                                                      f"{name}.py")
-        sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name]
-
-
-@pytest.fixture(scope="session")
-def dist() -> Path:
-    return _build_module().shared_dist()
 
 
 def test_orchestrator_case_sweep_defaults_are_the_papers_study():
@@ -105,18 +88,18 @@ def test_orchestrator_case_sweep_survives_failed_cases(dist, tmp_path):
     assert (out / "mu0.200_nb4" / "baseline" / "summary.json").stat().st_mtime_ns == mtime
 
 
-def test_orchestrator_case_sweep_disabled_placeholder_keeps_its_design_blades(dist, tmp_path):
+def test_orchestrator_case_sweep_disabled_controller_keeps_its_design_blades(dist, tmp_path):
     """A 5-blade baseline holds the controller slot with the system's 4-blade controller,
     disabled (zero commands), bound with its design's Nb (it refuses another at initialisation)."""
     import shutil
 
-    from orchestrator.case.runner import designed_blades, disabled_placeholder_blades
+    from orchestrator.case.runner import designed_blades, disabled_controller_blades
     from orchestrator.ssp import load_system
 
     case = tmp_path / "case.ssp"
     shutil.copy(dist / "acsr_bo105.ssp", case)
-    assert disabled_placeholder_blades(case, 4) is None
-    assert disabled_placeholder_blades(case, 5) == 4
+    assert disabled_controller_blades(case, 4) is None
+    assert disabled_controller_blades(case, 5) == 4
     system = load_system(case)
     try:
         ctrl = system.components["Controller"]

@@ -5,31 +5,14 @@ naming the extra."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 import sys
-from pathlib import Path
 
 import pytest
 
 from orchestrator.cli import main
 from orchestrator.executors import ExecutorError, check_executor
-
-
-def _build_module():
-    name = "test_orchestrator_case_build"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, Path(__file__).parent /
-                                                      f"{name}.py")
-        sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name]
-
-
-@pytest.fixture(scope="session")
-def dist() -> Path:
-    return _build_module().shared_dist()
 
 
 def test_orchestrator_case_sweep_dask_missing_is_one_line(monkeypatch, capsys, tmp_path):

@@ -6,12 +6,9 @@ end-to-end run (``ACSR_SLOW=1``)."""
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 import math
 import os
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -229,21 +226,10 @@ def test_verify_cosim_summary_names_match_the_harmonic_balance():
     assert set(flat_hb) == set(flat_cosim)
 
 
-def _build_module():
-    name = "test_orchestrator_case_build"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, Path(__file__).parent /
-                                                      f"{name}.py")
-        sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name]
-
-
 @pytest.mark.skipif(not os.environ.get("ACSR_SLOW"),
                     reason="opt-in (ACSR_SLOW=1): build plus a 3+3-revolution case, harmonic "
                     "balance and two Floquet analyses, about a minute")
-def test_verify_end_to_end_tiny_run(tmp_path, capsys):
-    dist = _build_module().shared_dist()
+def test_verify_end_to_end_tiny_run(tmp_path, capsys, dist):
     out = tmp_path / "verify"
     argv = ["verify", "--mu", "0.3", "--system", str(dist / "acsr_bo105.ssp"), "--out",
             str(out), "--max-revs", "3", "--min-revs", "3", "--no-plots", "--no-csv",

@@ -3,30 +3,14 @@
 from __future__ import annotations
 
 import csv
-import importlib.util
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from orchestrator.cli import main
 from orchestrator.master import simulate
-
-
-def _fixtures():
-    name = "orch_pytest_fixtures"
-    if name not in sys.modules:
-        path = Path(__file__).parent / "fixtures" / f"{name}.py"
-        spec = importlib.util.spec_from_file_location(name, path)
-        sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name]
-
-
-_fx = _fixtures()
-systems, fmus, force_motion_ssp = _fx.systems, _fx.fmus, _fx.force_motion_ssp
 
 
 def test_orchestrator_cli_simulate_writes_csv(force_motion_ssp, tmp_path, capsys):

@@ -3,8 +3,6 @@ its fixed-step (Jacobi) results equal ours."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,21 +14,6 @@ libcosim = pytest.importorskip(
     "libcosimpy.CosimExecution",
     reason="libcosimpy is not installed (pip install libcosimpy) - no libcosim cross-check",
 )
-
-
-def _fixtures():
-    name = "orch_pytest_fixtures"
-    if name not in sys.modules:
-        path = Path(__file__).parent / "fixtures" / f"{name}.py"
-        spec = importlib.util.spec_from_file_location(name, path)
-        sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name]
-
-
-_fx = _fixtures()
-systems, fmus = _fx.systems, _fx.fmus
-force_motion_ssp, motion_motion_ssp = _fx.force_motion_ssp, _fx.motion_motion_ssp
 
 
 def _libcosim_run(ssp: Path, step: float, n_steps: int, signals: list[str]) -> dict:

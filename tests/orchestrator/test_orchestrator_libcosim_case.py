@@ -24,10 +24,8 @@ numba.
 
 from __future__ import annotations
 
-import importlib.util
 import sys
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -43,17 +41,6 @@ pytest.importorskip("libcosimpy.CosimExecution",
 STEPS_PER_REV = 180
 SIGNALS = ["Fuselage.pilot.ax", "Fuselage.pilot.az", "Fuselage.rearcabin.ay", "Fuselage.cg.ax",
            "Fuselage.hub.az", "Rotor.hub.Fx", "Rotor.hub.Fz", "Rotor.hub.Mx", "Rotor.hub.My"]
-
-
-@pytest.fixture(scope="session")
-def dist() -> Path:
-    name = "test_orchestrator_case_build"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, Path(__file__).parent /
-                                                      f"{name}.py")
-        sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name].shared_dist()
 
 
 _OURS = """

@@ -2,31 +2,11 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from orchestrator.errors import FmuCallError, MasterError
 from orchestrator.master import Master, MasterOptions, simulate
-
-
-def _fixtures():
-    name = "orch_pytest_fixtures"
-    if name not in sys.modules:
-        path = Path(__file__).parent / "fixtures" / f"{name}.py"
-        spec = importlib.util.spec_from_file_location(name, path)
-        sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name]
-
-
-_fx = _fixtures()
-systems, fmus = _fx.systems, _fx.fmus
-force_motion_ssp, motion_motion_ssp, gain2_ssp = (_fx.force_motion_ssp, _fx.motion_motion_ssp,
-                                                  _fx.gain2_ssp)
 
 STEPS = (4e-3, 2e-3, 1e-3)
 STOP = 1.0

@@ -5,7 +5,6 @@ case summaries read independently here; the loader is checked on both sweep layo
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 import shutil
@@ -24,19 +23,8 @@ from orchestrator.report.writer import markdown_to_html
 STEP_10DEG = 2 * math.pi / 44.4 / 36
 
 
-def _build_module():
-    name = "test_orchestrator_case_build"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, Path(__file__).parent /
-                                                      f"{name}.py")
-        sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name]
-
-
 @pytest.fixture(scope="module")
-def study(tmp_path_factory) -> Path:
-    dist = _build_module().shared_dist()
+def study(tmp_path_factory, dist) -> Path:
     out = tmp_path_factory.mktemp("study")
     args = [sys.executable, "-m", "orchestrator.cli", "study", "--dist", str(dist), "--out",
             str(out), "--mu", "0.2,0.3", "--controller", "imp", "--blades", "4",

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 import zipfile
 from pathlib import Path
 
@@ -12,20 +10,6 @@ import pytest
 from orchestrator import master as master_module
 from orchestrator.errors import SystemDescriptionError
 from orchestrator.ssp import ComponentSpec, Connection, load_system, read_system, write_ssp
-
-
-def _fixtures():
-    name = "orch_pytest_fixtures"
-    if name not in sys.modules:
-        path = Path(__file__).parent / "fixtures" / f"{name}.py"
-        spec = importlib.util.spec_from_file_location(name, path)
-        sys.modules[name] = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name]
-
-
-_fx = _fixtures()
-systems, fmus, motion_motion_ssp = _fx.systems, _fx.fmus, _fx.motion_motion_ssp
 
 
 def _edited(ssp: Path, folder: Path, *replacements: tuple[str, str], drop: str | None = None):
