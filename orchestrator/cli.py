@@ -253,10 +253,11 @@ def _add_case_arguments(cmd: argparse.ArgumentParser) -> None:
                      "phasors (default 2e-3)")
     cmd.add_argument("--max-revs", type=int, default=80,
                      help="revolutions per phase at most (default 80; then: not converged)")
-    cmd.add_argument("--min-revs", type=int, default=3,
-                     help="revolutions per phase at least (default 3)")
-    cmd.add_argument("--confirm", type=int, default=2,
-                     help="consecutive revolutions passing the steady-state test (default 2)")
+    cmd.add_argument("--min-revs", type=int, default=24,
+                     help="revolutions per phase at least (default 24: a slow transient can "
+                     "hide beneath a faster one in the first revolutions, docs/running.md)")
+    cmd.add_argument("--confirm", type=int, default=3,
+                     help="consecutive revolutions passing the steady-state test (default 3)")
     cmd.add_argument("--no-progress", action="store_true", help="no progress bar")
     cmd.add_argument("--no-plots", action="store_true", help="no figures")
     cmd.add_argument("--no-csv", action="store_true", help="no time-series CSV")

@@ -85,7 +85,10 @@ class CaseOptions:
     max_revs : int
         Largest number of revolutions per phase.
     min_revs : int
-        Smallest number of revolutions per phase.
+        Smallest number of revolutions per phase (capped at ``max_revs``).  Default 24: in
+        the BO-105 baseline at mu = 0.4 a slow drift (0.99 per revolution) is masked by the
+        decaying lag transient of opposite sign until revolution 22, so a test passing
+        earlier can be wrong by 5x its tolerance (docs/running.md, "Periodic steady state").
     progress : bool
         tqdm progress bar on stderr.
     plots, csv : bool
@@ -108,9 +111,9 @@ class CaseOptions:
     rtol_interface: float = 1e-6
     max_iterations: int = 50
     steady_rtol: float = 2e-3
-    confirm: int = 2
+    confirm: int = 3
     max_revs: int = 80
-    min_revs: int = 3
+    min_revs: int = 24
     progress: bool = True
     plots: bool = True
     csv: bool = True
@@ -121,7 +124,7 @@ class CaseOptions:
         """Raise ValueError naming the option and its range."""
         checks = [("steps_per_rev", self.steps_per_rev, 8, 100000),
                   ("max_revs", self.max_revs, 3, 100000),
-                  ("min_revs", self.min_revs, 3, self.max_revs),
+                  ("min_revs", self.min_revs, 3, 100000),
                   ("confirm", self.confirm, 1, 100)]
         for name, value, lo, hi in checks:
             if not lo <= value <= hi:
@@ -176,7 +179,7 @@ def _run_phase(master: Master, phase: _Phase, rev_time: float, nb: int,
             if bar is not None:
                 bar.update(1)
                 bar.set_postfix_str(f"steady-state error {phase.monitor.last_error:.2e}")
-            if done and rev + 1 >= options.min_revs:
+            if done and rev + 1 >= min(options.min_revs, options.max_revs):
                 phase.converged = True
                 break
     finally:

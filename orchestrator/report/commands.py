@@ -108,13 +108,15 @@ def _cmd_study(args: argparse.Namespace) -> int:
     runs = []
     for nb in blades:
         # each blade count runs on its own system file, whose Controller is that blade
-        # count's IMP (the plant hash the controllers are checked against)
+        # count's IMP (the plant hash the controllers are checked against); the single-
+        # station designs (4 blades) join the same sweep, so they branch from the same
+        # baselines instead of running them again
         system = ["--system", str(dist / system_file(nb)), "--blades", str(nb)]
-        if _split(args.controller):
-            runs.append([*system, "--controller", args.controller])
+        controllers = _split(args.controller)
         if stations and nb == 4:
-            runs.append([*system, "--controller",
-                         ",".join(str(dist / controller_file(s, 4)) for s in stations)])
+            controllers += [str(dist / controller_file(s, 4)) for s in stations]
+        if controllers:
+            runs.append([*system, "--controller", ",".join(controllers)])
     for run in runs:
         argv = ["sweep", *common, *run]
         print("study: acsr " + " ".join(argv), flush=True)

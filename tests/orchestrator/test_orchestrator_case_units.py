@@ -55,11 +55,68 @@ def test_orchestrator_case_steady_state_sees_through_slow_transients():
         assert not never.update(np.array([1.0 + 1e-2 * math.sin(0.7 * k)]))
 
 
+def _revolutions_to_pass(monitor: ConvergenceMonitor, sequence, limit: int = 2000) -> int:
+    for k in range(1, limit):
+        if monitor.update(sequence(k)):
+            return k
+    raise AssertionError("the steady-state test never passed")
+
+
+def test_orchestrator_case_steady_state_oscillating_transient_stops_when_error_is_small():
+    """A transient that rotates the phasor (complex multiplier 0.9 e^(1.2 i), a mode 0.19/rev
+    off the harmonic): the test passes only once the true error is below the tolerance, and
+    within two revolutions (+ confirm) of that; a modulus-only estimate d |lam| / (1 - |lam|)
+    would still read about 10x the true error there."""
+    rtol, lam = 1e-3, 0.9 * np.exp(1.2j)
+    final = np.array([2.0 + 1.0j, -0.5])
+
+    def seq(k):
+        return final + 0.3 * lam**k * np.array([1.0, 0.5j])
+
+    k = _revolutions_to_pass(ConvergenceMonitor([0, 0], rtol=rtol, confirm=1), seq)
+    scale = np.maximum(np.abs(final), 0.05 * np.abs(final).max())
+    true_error = np.max(np.abs(seq(k) - final) / scale)
+    assert true_error <= rtol
+    first_ok = next(j for j in range(1, k + 1)
+                    if np.max(np.abs(seq(j) - final) / scale) <= rtol)
+    assert k <= first_ok + 2
+    d = np.abs(seq(k) - seq(k - 1)) / scale
+    assert np.max(d * abs(lam) / (1 - abs(lam))) > 5 * true_error
+
+
+def test_orchestrator_case_steady_state_two_beating_modes_and_noise():
+    """Two decaying modes of similar size beat (the two-point ratio of the moduli exceeds 1 on
+    many revolutions): the windowed fit still passes, with the true error below the
+    tolerance.  Changes at the noise floor (1e-4 of the tolerance, not contracting) pass;
+    an undamped mode never does."""
+    rtol = 2e-3
+    final = np.array([1.0 + 0.0j])
+
+    def seq(k):
+        return final + 0.2 * (0.85**k * np.exp(0.5j * k) + 0.84**k * np.exp(-0.6j * k))
+
+    d = [abs(seq(k) - seq(k - 1))[0] for k in range(1, 40)]
+    assert sum(b > a for a, b in zip(d, d[1:], strict=False)) >= 5  # jittery changes
+    k = _revolutions_to_pass(ConvergenceMonitor([0], rtol=rtol), seq)
+    assert abs(seq(k) - final)[0] <= rtol
+    rng = np.random.default_rng(1)
+    noisy = ConvergenceMonitor([0], rtol=rtol)
+    k = _revolutions_to_pass(noisy, lambda k: final + 1e-4 * rtol * rng.standard_normal())
+    assert k <= 5
+    undamped = ConvergenceMonitor([0], rtol=rtol)
+    for k in range(1, 300):
+        assert not undamped.update(final + 1e-2 * np.exp(0.3j * k))
+
+
 def test_orchestrator_case_steady_state_rejects_bad_options():
     with pytest.raises(ValueError, match="rtol = 0 is outside the valid range"):
         ConvergenceMonitor([0], rtol=0)
     with pytest.raises(ValueError, match="confirm = 0 is outside the valid range"):
         ConvergenceMonitor([0], confirm=0)
+    with pytest.raises(ValueError, match="window = 0 is outside the valid range"):
+        ConvergenceMonitor([0], window=0)
+    with pytest.raises(ValueError, match="noise_fraction = 2 is outside the valid range"):
+        ConvergenceMonitor([0], noise_fraction=2)
 
 
 def test_orchestrator_case_phase_block_power_and_amplitudes():
