@@ -24,7 +24,8 @@ __all__ = ["Attribution", "Claim", "ReportInputError", "Study", "load_study", "w
 
 
 def write_report(sweeps: list[str | Path] | str | Path, out: str | Path = "out/report",
-                 attribution: bool = True, mesh: bool = True, log=print) -> dict:
+                 attribution: bool = True, mesh: bool = True, log=print,
+                 jobs: int = 1) -> dict:
     """Write the report of the study found below ``sweeps`` into ``out``.
 
     Parameters
@@ -39,6 +40,8 @@ def write_report(sweeps: list[str | Path] | str | Path, out: str | Path = "out/r
         Draw the airframe mesh (about 1 s).
     log : callable or None
         Progress lines.
+    jobs : int
+        Parallel processes for the attribution's coupled harmonic balances, >= 1.
 
     Returns
     -------
@@ -60,7 +63,7 @@ def write_report(sweeps: list[str | Path] | str | Path, out: str | Path = "out/r
     claims: dict[int, list[Claim]] = {}
     attributions: dict[int, list[Attribution]] = {}
     for nb in study.blade_counts():
-        rows = attribute_forces(study, nb) if attribution else None
+        rows = attribute_forces(study, nb, jobs=jobs) if attribution else None
         if rows:
             attributions[nb] = rows
         claims[nb] = evaluate(study, nb, rows)

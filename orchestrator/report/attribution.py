@@ -80,13 +80,31 @@ def _phasors(phase: Phase, names: list[str], which: int,
     return np.array([complex(harmonic_phasors(rev[c], info["Nb"])) for c in cols])
 
 
-def attribute_forces(study: Study, blades: int = 4) -> list[Attribution]:
-    """One :class:`Attribution` per advance ratio with a baseline, an IMP and an ACSR case
-    (each with its ``timeseries.csv``).  Costs one coupled harmonic balance per mu (about
-    5-10 s each)."""
+def _coupled_transfer(key: tuple[float, int]):
+    """The coupled design of ``key = (mu, Nb)`` (a process-pool task)."""
     from orchestrator.build.controllers import coupled_design
 
-    rows = []
+    return coupled_design(key[0], n_blades=key[1])
+
+
+def coupled_designs(keys: list[tuple[float, int]], jobs: int = 1) -> dict:
+    """Coupled designs ``(mu, Nb) -> CoupledDesign`` for every key, ``jobs`` in parallel.
+
+    Each costs one reference fuselage, one coupled harmonic balance and its actuator transfer
+    (5-10 s on one core); with ``jobs > 1`` they run in a process pool.
+    """
+    keys = sorted(set(keys))
+    if jobs <= 1 or len(keys) <= 1:
+        return {k: _coupled_transfer(k) for k in keys}
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=min(jobs, len(keys))) as pool:
+        return dict(zip(keys, pool.map(_coupled_transfer, keys), strict=True))
+
+
+def _attribution_cases(study: Study, blades: int) -> list[tuple]:
+    """(mu, nb, baseline, imp, acsr) of every mu with all three phases and time series."""
+    cases = []
     for (mu, nb), base in sorted(study.baselines.items()):
         imp = study.controlled.get((mu, nb, "imp"))
         acsr = study.controlled.get((mu, nb, "acsr"))
@@ -94,14 +112,29 @@ def attribute_forces(study: Study, blades: int = 4) -> list[Attribution]:
             continue
         if base.timeseries is None or imp.timeseries is None or acsr.timeseries is None:
             continue
-        rec_i, rec_a = _record(imp), _record(acsr)
+        cases.append((mu, nb, base, imp, acsr))
+    return cases
+
+
+def attribute_forces(study: Study, blades: int = 4, jobs: int = 1) -> list[Attribution]:
+    """One :class:`Attribution` per advance ratio with a baseline, an IMP and an ACSR case
+    (each with its ``timeseries.csv``).  Costs one coupled harmonic balance per mu (about
+    5-10 s each), ``jobs`` of them in parallel processes."""
+    cases = _attribution_cases(study, blades)
+    records = [(_record(imp), _record(acsr)) for _, _, _, imp, acsr in cases]
+    design_mus = [float(ri.get("coupled", {}).get("mu", 0.3)) for ri, _ in records]
+    keys = [(mu, nb) for mu, nb, *_ in cases] + [(d, nb) for d, (_, nb, *_) in
+                                                zip(design_mus, cases, strict=True)]
+    designs = coupled_designs(keys, jobs)
+    rows = []
+    for (mu, nb, base, imp, acsr), (rec_i, rec_a), design_mu in zip(cases, records, design_mus,
+                                                                    strict=True):
         sensors = tuple(rec_i["sensors"])
         same = sensors == tuple(rec_a["sensors"]) and rec_i.get("R_relative") == rec_a.get(
             "R_relative")
-        design_mu = float(rec_i.get("coupled", {}).get("mu", 0.3))
         r_rel = float(rec_i.get("R_relative", 1e-3))
-        Gd = coupled_design(design_mu, n_blades=nb).matrix(sensors)
-        Gt = coupled_design(mu, n_blades=nb).matrix(sensors)
+        Gd = designs[(design_mu, nb)].matrix(sensors)
+        Gt = designs[(mu, nb)].matrix(sensors)
         yb = _phasors(base, list(sensors), 0)
         acts = [f"act.u{i}" for i in range(1, 5)]
         u_imp = _phasors(imp, acts, 1)

@@ -39,8 +39,10 @@ def _cmd_report(args: argparse.Namespace) -> int:
     from . import write_report
 
     t0 = time.perf_counter()
+    if args.jobs < 1:
+        raise StudyError(f"--jobs {args.jobs} is outside the valid range 1..")
     result = write_report(args.sweep, args.out, attribution=not args.no_attribution,
-                          mesh=not args.no_mesh)
+                          mesh=not args.no_mesh, jobs=args.jobs)
     print(f"report: {result['report_md']} ({len(result['figures'])} figures, "
           f"{time.perf_counter() - t0:.1f} s)")
     for nb, rows in result["claims"].items():
@@ -122,7 +124,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
         print("study: acsr " + " ".join(argv), flush=True)
         status |= cli.main(argv)
     sweep_s = time.perf_counter() - t0
-    result = write_report(sweep, out, attribution=not args.no_attribution)
+    result = write_report(sweep, out, attribution=not args.no_attribution, jobs=args.jobs)
     print(f"study: {result['report_md']}, {len(result['figures'])} figures; wall time "
           f"{(time.perf_counter() - t0) / 60:.1f} min (sweeps {sweep_s / 60:.1f} min)")
     return 1 if status else 0
@@ -141,6 +143,8 @@ def add_report_commands(sub) -> None:
     rep.add_argument("--no-attribution", action="store_true",
                      help="skip the IMP/ACSR force attribution (one harmonic balance per mu)")
     rep.add_argument("--no-mesh", action="store_true", help="skip the airframe mesh figure")
+    rep.add_argument("--jobs", type=int, default=2, help="worker processes of the "
+                     "attribution's harmonic balances (default 2)")
     rep.set_defaults(func=lambda a: _cmd_report(_default_sweep(a)))
 
     st = sub.add_parser(

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -183,14 +182,12 @@ def test_orchestrator_case_controller_swap_is_one_component(dist, tmp_path):
             system.close()
 
 
-@pytest.mark.skipif(not os.environ.get("ACSR_SLOW"),
-                    reason="opt-in (ACSR_SLOW=1): a converged baseline takes about 75 "
-                    "revolutions, 2-4 minutes")
 def test_orchestrator_case_baseline_matches_the_harmonic_balance(dist, tmp_path):
     """The co-simulated periodic steady state (mu = 0.3, controller off, h = 2 deg) against the
     independent monolithic coupled harmonic balance of the same physics (reference/): Nb/rev
     station accelerations within 6 % and hub loads within 2.5 % (measured 5.3 % and 1.7 %,
-    docs/running.md: the first-order error of inputs held over a 2 deg step)."""
+    docs/running.md: the first-order error of inputs held over a 2 deg step).  The baseline
+    passes the steady-state test in 24 revolutions (about 10 s in all)."""
     from orchestrator.case.runner import CaseOptions, run_case
     from reference import build_case, solve_coupled
 
