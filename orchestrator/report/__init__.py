@@ -41,7 +41,8 @@ def write_report(sweeps: list[str | Path] | str | Path, out: str | Path = "out/r
     log : callable or None
         Progress lines.
     jobs : int
-        Parallel processes for the attribution's coupled harmonic balances, >= 1.
+        Parallel processes for the figures and the attribution's coupled harmonic balances,
+        >= 1.
 
     Returns
     -------
@@ -58,7 +59,7 @@ def write_report(sweeps: list[str | Path] | str | Path, out: str | Path = "out/r
     study = load_study(sweeps)
     out = Path(out)
     img = out / "img"
-    figures = all_figures(study, img, mesh=mesh)
+    figures = all_figures(study, img, mesh=mesh, jobs=jobs)
     say(f"  {len(figures)} figures in {img}")
     claims: dict[int, list[Claim]] = {}
     attributions: dict[int, list[Attribution]] = {}

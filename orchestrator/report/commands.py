@@ -143,8 +143,8 @@ def add_report_commands(sub) -> None:
     rep.add_argument("--no-attribution", action="store_true",
                      help="skip the IMP/ACSR force attribution (one harmonic balance per mu)")
     rep.add_argument("--no-mesh", action="store_true", help="skip the airframe mesh figure")
-    rep.add_argument("--jobs", type=int, default=2, help="worker processes of the "
-                     "attribution's harmonic balances (default 2)")
+    rep.add_argument("--jobs", type=int, default=2, help="worker processes for the "
+                     "figures and the attribution's harmonic balances (default 2)")
     rep.set_defaults(func=lambda a: _cmd_report(_default_sweep(a)))
 
     st = sub.add_parser(

@@ -448,23 +448,55 @@ def fig_block_diagram(out: Path) -> Path:
                    "Block diagrams of the co-simulation and of the IMP loop")
 
 
-def all_figures(study: Study, out: str | Path, mesh: bool = True) -> dict[str, Path]:
-    """Every figure that the study's data allow; name -> PNG path."""
-    out = Path(out)
-    figs: dict[str, Path | None] = {}
+def _figure_tasks(study: Study, out: Path, mesh: bool) -> list[tuple]:
+    """(name, function, args, kwargs, takes the study) of every figure to draw."""
+    tasks: list[tuple] = []
     if mesh:
-        figs["fig01"] = fig_mesh(out)
-    figs["fig02_03"] = fig_block_diagram(out)
+        tasks.append(("fig01", fig_mesh, (out,), {}, False))
+    tasks.append(("fig02_03", fig_block_diagram, (out,), {}, False))
     for nb in study.blade_counts():
         s = _nb_suffix(nb)
-        figs[f"fig04{s}"] = fig_hub_loads(study, out, nb, moments=False)
-        figs[f"fig05{s}"] = fig_hub_loads(study, out, nb, moments=True)
+        tasks.append((f"fig04{s}", fig_hub_loads, (out, nb), {"moments": False}, True))
+        tasks.append((f"fig05{s}", fig_hub_loads, (out, nb), {"moments": True}, True))
         for n, axis in ((6, "x"), (7, "y"), (8, "z")):
-            figs[f"fig{n:02d}{s}"] = fig_accelerations(study, out, nb, axis)
-        figs[f"fig09{s}"] = fig_tip(study, out, 0.3, nb)
-        figs[f"fig10{s}"] = fig_forces(study, out, nb)
-        figs[f"fig11{s}"] = fig_displacements(study, out, nb)
-        figs[f"fig12{s}"] = fig_power(study, out, nb)
-        figs[f"fig13{s}"] = fig_station_forces(study, out, nb)
-        figs[f"fig14{s}"] = fig_station_power(study, out, nb)
-    return {k: v for k, v in figs.items() if v is not None}
+            tasks.append((f"fig{n:02d}{s}", fig_accelerations, (out, nb, axis), {}, True))
+        tasks.append((f"fig09{s}", fig_tip, (out, 0.3, nb), {}, True))
+        for n, fn in ((10, fig_forces), (11, fig_displacements), (12, fig_power),
+                      (13, fig_station_forces), (14, fig_station_power)):
+            tasks.append((f"fig{n}{s}", fn, (out, nb), {}, True))
+    return tasks
+
+
+_POOL_STUDY: Study | None = None  # the study of a figure pool's forked workers
+
+
+def _draw(task: tuple) -> tuple[str, Path | None]:
+    name, fn, args, kwargs, takes_study = task
+    return name, (fn(_POOL_STUDY, *args, **kwargs) if takes_study else fn(*args, **kwargs))
+
+
+def all_figures(study: Study, out: str | Path, mesh: bool = True,
+                jobs: int = 1) -> dict[str, Path]:
+    """Every figure that the study's data allow; name -> PNG path.
+
+    ``jobs > 1`` draws them in that many forked processes (each figure is independent; the
+    workers inherit the loaded study instead of receiving a pickled copy).
+    """
+    global _POOL_STUDY
+    out = Path(out)
+    tasks = _figure_tasks(study, out, mesh)
+    _POOL_STUDY = study
+    try:
+        if jobs > 1 and len(tasks) > 1:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            context = multiprocessing.get_context("fork")
+            with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)),
+                                     mp_context=context) as pool:
+                drawn = list(pool.map(_draw, tasks))
+        else:
+            drawn = [_draw(t) for t in tasks]
+    finally:
+        _POOL_STUDY = None
+    return {k: v for k, v in drawn if v is not None}
