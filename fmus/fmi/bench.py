@@ -13,6 +13,11 @@ output) and the core step alone (the same arithmetic called directly), and print
 - ``framework_us``: AcsrSlave minus bare pythonfmu, the cost of this package's checks.
 
 ``--fmu PATH --input NAME=VALUE ... --output NAME ...`` times any FMU the same way.
+
+``--fmu PATH --state`` times the rollback calls of any FMU instead (:func:`time_fmu_state`):
+``fmi2GetFMUstate`` + ``fmi2FreeFMUstate`` (one pair: what a master does once per step),
+``fmi2SetFMUstate``, and ``fmi2SetFMUstate`` + ``fmi2DoStep`` (a re-pass), through ctypes as
+a master calls them, CPU time, best of 9 blocks.
 """
 
 from __future__ import annotations
@@ -101,6 +106,71 @@ def time_fmu_step(
             clock[0] += step_size
 
         return time_callable(one_raw_step if raw else one_step, repeats)
+    finally:
+        slave.terminate()
+        slave.freeInstance()
+
+
+def time_fmu_state(fmu: str | Path, *, step_size: float | None = None, warmup_steps: int = 5,
+                   repeats: int = 2000) -> dict[str, float]:
+    """CPU time of the rollback calls of ``fmu`` through fmpy's C functions [us].
+
+    The FMU is instantiated with its defaults, initialised, stepped ``warmup_steps`` times
+    (``step_size``: default the FMU's DefaultExperiment step, else 1 ms), then timed:
+    ``get_free_us`` (``fmi2GetFMUstate`` then ``fmi2FreeFMUstate``), ``set_us``
+    (``fmi2SetFMUstate`` of one saved state), ``set_step_us`` (``fmi2SetFMUstate`` then
+    ``fmi2DoStep``: one re-pass of an iterative master) and ``step_us = set_step_us -
+    set_us``.  Best of 9 blocks of ``repeats`` calls (:func:`time_callable`).
+    """
+    import ctypes
+
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave, fmi2FMUstate
+
+    description = read_model_description(str(fmu))
+    if not description.coSimulation.canGetAndSetFMUstate:
+        raise ValueError(f"{fmu}: canGetAndSetFMUstate is false (no state to time)")
+    if step_size is None:
+        experiment = description.defaultExperiment
+        step_size = float(experiment.stepSize) if experiment and experiment.stepSize else 1e-3
+    slave = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(fmu)),
+                      modelIdentifier=description.coSimulation.modelIdentifier,
+                      instanceName="bench")
+    slave.instantiate()
+    try:
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slave.exitInitializationMode()
+        for k in range(warmup_steps):
+            slave.doStep(k * step_size, step_size)
+        time_now = warmup_steps * step_size
+        component = slave.component
+        functions = slave._functions  # the bare ctypes functions, as orchestrator.unit uses
+        get, set_ = functions["fmi2GetFMUstate"], functions["fmi2SetFMUstate"]
+        free, do_step = functions["fmi2FreeFMUstate"], functions["fmi2DoStep"]
+        byref = ctypes.byref
+        saved = fmi2FMUstate()
+        get(component, byref(saved))
+
+        def get_free() -> None:
+            state = fmi2FMUstate()
+            get(component, byref(state))
+            free(component, byref(state))
+
+        def set_only() -> None:
+            set_(component, saved)
+
+        def set_step() -> None:
+            set_(component, saved)
+            do_step(component, time_now, step_size, 0)
+
+        result = {"get_free_us": time_callable(get_free, repeats),
+                  "set_us": time_callable(set_only, repeats),
+                  "set_step_us": time_callable(set_step, repeats)}
+        result["step_us"] = result["set_step_us"] - result["set_us"]
+        set_(component, saved)
+        free(component, byref(saved))
+        return result
     finally:
         slave.terminate()
         slave.freeInstance()
@@ -232,9 +302,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--fmu", help="time this FMU instead of the trivial gain FMUs")
     parser.add_argument("--input", action="append", default=[], metavar="NAME=VALUE")
     parser.add_argument("--output", action="append", default=[], metavar="NAME")
+    parser.add_argument("--state", action="store_true",
+                        help="with --fmu: time fmi2Get/Set/FreeFMUstate and a re-pass")
     parser.add_argument("--repeats", type=int, default=3000)
     parser.add_argument("--plot", help="also write a bar chart of the step costs (PNG)")
     args = parser.parse_args(argv)
+    if args.fmu and args.state:
+        r = time_fmu_state(args.fmu, repeats=args.repeats)
+        print(f"{args.fmu}: get+free state {r['get_free_us']:.2f} us, set state "
+              f"{r['set_us']:.2f} us, set state + doStep {r['set_step_us']:.2f} us "
+              f"(doStep {r['step_us']:.2f} us); CPU time, best of 9 blocks")
+        return 0
     if args.fmu:
         inputs = {k: float(v) for k, _, v in (s.partition("=") for s in args.input)}
         us = time_fmu_step(args.fmu, inputs, args.output, repeats=args.repeats)

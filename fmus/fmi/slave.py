@@ -12,7 +12,11 @@ it in :meth:`AcsrSlave.step`.  The base class provides
 - range checks of parameters and finiteness checks of inputs, reported in the FMU log (the
   message names the variable and its valid range) with a failed ``fmi2DoStep``
   (``fmi2Discard``) instead of an exception (``fmi2Fatal``) that some hosts do not survive;
-- state hooks by deep copy and pickle serialisation (:mod:`.state`).
+- state hooks (:mod:`.state`): by deep copy, or, for an adapter that packs its arrays into one
+  contiguous state vector (:meth:`~.state.FlatStateMixin.pack_state_arrays`), one vector copy
+  into a pooled saved state; pickle serialisation either way.  The fast accessors and the
+  output check then address that vector directly: the variables of consecutive packed arrays
+  are one slice.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
 from .errors import ParameterRangeError, range_violation
-from .state import DeepCopyStateMixin
+from .state import FlatStateMixin
 from .variables import Boolean, Integer, Real, Variable, VariableRow
 
 Binding = str | tuple[str, int] | None
@@ -77,7 +81,7 @@ def _guard_entry_point(method: Callable[..., Any]) -> Callable[..., Any]:
     return guarded
 
 
-class AcsrSlave(DeepCopyStateMixin, Fmi2Slave):
+class AcsrSlave(FlatStateMixin, Fmi2Slave):
     """Base class of FMU adapters (a pythonfmu ``Fmi2Slave``).
 
     Class attributes
@@ -95,6 +99,9 @@ class AcsrSlave(DeepCopyStateMixin, Fmi2Slave):
         the step and the instance (``fmi2Discard`` from then on).
     shared_attributes : tuple of str
         Read-only instance attributes left out of saved FMU states.
+
+    State: deep copies (:class:`~.state.DeepCopyStateMixin`) unless the adapter calls
+    :meth:`~.state.FlatStateMixin.pack_state_arrays` (then :class:`~.state.FlatStateMixin`).
     """
 
     parameter_error_policy: ClassVar[str] = "defer"
@@ -111,8 +118,9 @@ class AcsrSlave(DeepCopyStateMixin, Fmi2Slave):
         self._var_by_name: dict[str, Variable] = {}
         #: value reference -> (array path, index) for array-bound variables
         self._bindings: dict[int, tuple[str, int]] = {}
-        self._get_plans: dict[tuple[int, ...], list[Any]] = {}
-        self._set_plans: dict[tuple[int, ...], list[Any]] = {}
+        #: compiled access plans: (count, first, last value reference) -> [(vrs, plan), ...]
+        self._get_plans: dict[tuple[int, int, int], list[Any]] = {}
+        self._set_plans: dict[tuple[int, int, int], list[Any]] = {}
         self._output_checks: tuple[list[Any], list[Any]] | None = None
         #: value store of variables declared without a binding: name -> value
         self.values: dict[str, Any] = {}
@@ -403,23 +411,14 @@ class AcsrSlave(DeepCopyStateMixin, Fmi2Slave):
         return store
 
     def _nonfinite_outputs(self) -> str:
-        if self._output_checks is None:
-            arrays: dict[str, Any] = {}
-            scalars = []
-            for v in self.vars.values():
-                if not (isinstance(v, Real) and v.causality_name == "output"):
-                    continue
-                binding = self._bindings.get(v.value_reference)
-                if binding is None:
-                    scalars.append((v.name, v.getter))
-                else:
-                    arrays.setdefault(binding[0], attrgetter(binding[0]))
-            self._output_checks = (list(arrays.values()), scalars)
-        array_getters, scalars = self._output_checks
+        checks = self._output_checks
+        if checks is None:
+            checks = self._output_checks = self._compile_output_checks()
+        runs, scalars = checks
         isfinite = math.isfinite
-        for get_array in array_getters:
+        for get_array, start, stop in runs:
             # a sum is finite if every element is (an overflow is confirmed below)
-            if not isfinite(sum(get_array(self).tolist())):
+            if not isfinite(sum(get_array(self)[start:stop].tolist())):
                 break
         else:
             for name, getter in scalars:
@@ -431,15 +430,45 @@ class AcsrSlave(DeepCopyStateMixin, Fmi2Slave):
                 return f"{v.name} = {float(v.getter())!r}"
         return ""
 
+    def _compile_output_checks(self) -> tuple[list[Any], list[Any]]:
+        """Runs ``(array getter, start, stop)`` covering every array-bound Real output
+        (consecutive elements of the packed state vector merged), and the other outputs'
+        ``(name, getter)``."""
+        layout = self.__dict__.get("_flat_layout")
+        arrays: dict[str, Any] = {}
+        packed: list[int] = []
+        scalars = []
+        for v in self.vars.values():
+            if not (isinstance(v, Real) and v.causality_name == "output"):
+                continue
+            binding = self._bindings.get(v.value_reference)
+            offset = _packed_offset(layout, binding)
+            if offset is not None:
+                packed.append(offset + binding[1])
+            elif binding is None:
+                scalars.append((v.name, v.getter))
+            else:
+                arrays.setdefault(binding[0], attrgetter(binding[0]))
+        runs: list[Any] = [(get_array, 0, None) for get_array in arrays.values()]
+        get_vector = attrgetter("_flat_layout.vector")
+        for index in sorted(set(packed)):
+            if runs and runs[-1][0] is get_vector and runs[-1][2] == index:
+                runs[-1] = (get_vector, runs[-1][1], index + 1)
+            else:
+                runs.append((get_vector, index, index + 1))
+        return runs, scalars
+
     # ------------------------------------------------------------------ fast accessors
     # pythonfmu calls get_real/set_real with the value references of one fmi2GetReal /
     # fmi2SetReal call.  Masters repeat the same lists every step: each list is compiled
-    # once into a plan of runs (consecutive elements of one bound array: a slice copy; any
-    # other variable: its getter/setter).  Plans hold attribute paths, never objects, so
-    # they stay valid when a state restore replaces the arrays.
+    # once into a plan of runs (consecutive elements of one bound array, or of the packed
+    # state vector: a slice copy; any other variable: its getter/setter).  Plans hold
+    # attribute paths, never objects, so they stay valid when a state restore replaces the
+    # arrays; packing the arrays again clears them.
 
     def _plan(self, vrs: tuple[int, ...], for_set: bool) -> list[Any]:
         plan: list[Any] = []
+        layout = self.__dict__.get("_flat_layout")
         for vr in vrs:
             var = self.vars.get(vr)
             if not isinstance(var, Real):
@@ -450,6 +479,9 @@ class AcsrSlave(DeepCopyStateMixin, Fmi2Slave):
                 fast = False  # slices and tolist() need a numpy array
             if fast:
                 path, index = binding
+                offset = _packed_offset(layout, binding)
+                if offset is not None:
+                    path, index = "_flat_layout.vector", offset + index
                 last = plan[-1] if plan else None
                 if last is not None and last[0] == path and last[2] == index:
                     last[2] = index + 1
@@ -460,13 +492,32 @@ class AcsrSlave(DeepCopyStateMixin, Fmi2Slave):
                 plan.append([None, var.setter if for_set else var.getter, 0, [var.name], 0])
         return plan
 
+    def _new_plan(self, plans: dict[tuple[int, int, int], list[Any]], vrs: list[int],
+                  for_set: bool) -> list[Any]:
+        """Compile and cache the plan of ``vrs``; ``plans`` maps (count, first, last) to
+        ``[(vrs, plan), ...]`` (a lookup without hashing the whole list)."""
+        if len(plans) > _MAX_PLANS:
+            plans.clear()
+        plan = self._plan(tuple(vrs), for_set=for_set)
+        plans.setdefault((len(vrs), vrs[0], vrs[-1]), []).append((list(vrs), plan))
+        return plan
+
     def get_real(self, vrs: list[int]) -> list[float]:
-        key = tuple(vrs)
-        plan = self._get_plans.get(key)
+        if not vrs:
+            return []
+        plan = None
+        bucket = self._get_plans.get((len(vrs), vrs[0], vrs[-1]))
+        if bucket is not None:
+            for known, candidate in bucket:
+                if known == vrs:
+                    plan = candidate
+                    break
         if plan is None:
-            if len(self._get_plans) > _MAX_PLANS:
-                self._get_plans.clear()
-            plan = self._get_plans[key] = self._plan(key, for_set=False)
+            plan = self._new_plan(self._get_plans, vrs, False)
+        if len(plan) == 1:
+            path, accessor, stop, _names, start = plan[0]
+            if path is not None:
+                return accessor(self)[start:stop].tolist()
         values: list[float] = []
         for path, accessor, stop, _names, start in plan:
             if path is None:
@@ -476,14 +527,25 @@ class AcsrSlave(DeepCopyStateMixin, Fmi2Slave):
         return values
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
-        key = tuple(vrs)
-        plan = self._set_plans.get(key)
+        if not vrs:
+            return
+        plan = None
+        bucket = self._set_plans.get((len(vrs), vrs[0], vrs[-1]))
+        if bucket is not None:
+            for known, candidate in bucket:
+                if known == vrs:
+                    plan = candidate
+                    break
         if plan is None:
-            if len(self._set_plans) > _MAX_PLANS:
-                self._set_plans.clear()
-            plan = self._set_plans[key] = self._plan(key, for_set=True)
-        position = 0
+            plan = self._new_plan(self._set_plans, vrs, True)
         isfinite = math.isfinite
+        if len(plan) == 1 and plan[0][0] is not None:
+            _path, accessor, stop, names, start = plan[0]
+            accessor(self)[start:stop] = values
+            if not isfinite(sum(values)) or self._nonfinite_inputs:
+                self._track_nonfinite(names, values)
+            return
+        position = 0
         for path, accessor, stop, names, start in plan:
             if path is None:
                 accessor(values[position])
@@ -508,6 +570,16 @@ class AcsrSlave(DeepCopyStateMixin, Fmi2Slave):
 for _name in FMI_ENTRY_POINTS:
     setattr(AcsrSlave, _name, _guard_entry_point(getattr(AcsrSlave, _name)))
 del _name
+
+
+def _packed_offset(layout: Any, binding: tuple[str, int] | None) -> int | None:
+    """Offset in the packed state vector of the 1-D array of ``binding`` (None: not packed)."""
+    if layout is None or binding is None or "." in binding[0]:
+        return None
+    for name, shape, start in layout.arrays:
+        if name == binding[0]:
+            return start if len(shape) == 1 else None
+    return None
 
 
 def _table_needs_start(causality: str, initial: str | None) -> bool:

@@ -51,6 +51,9 @@ MODEL_CACHE_SIZE = 8
 DISCRETISATION_CACHE_SIZE = 8
 #: ``actuator_axes`` enumeration (Integer parameter)
 ACTUATOR_AXES = {1: "vertical", 2: "inclined"}
+#: the adapter's arrays in its state vector (fmus.fmi.state.FlatStateMixin): inputs, outputs
+#: (value-reference order: one fmi2GetReal of the outputs is one slice), modal state
+STATE_ARRAYS = ("u", "y", "x")
 
 _DEFAULTS = FuselageOptions()
 _OMEGA = float(_DEFAULTS.Omega)
@@ -315,6 +318,8 @@ class FuselageAdapter(AcsrSlave):
         depends = model_names + list(INPUTS)
         self.y = self.declare_table("y", _output_rows(), causality="output", depends_on=depends,
                                     feedthrough=())
+        # inputs, outputs and modal state in one contiguous vector (the FMU state)
+        self.pack_state_arrays(STATE_ARRAYS)
 
     # ------------------------------------------------------------------ life cycle
     def setup(self) -> None:
@@ -323,6 +328,7 @@ class FuselageAdapter(AcsrSlave):
         self.ss = _cached_model(values, resources)
         self._simulators = {}
         self.x = np.array(self.ss.x0, dtype=float)
+        self.pack_state_arrays(STATE_ARRAYS)  # the state vector now holds x
         # initial outputs: the core's output equation y = C x0 + D u + y_offset
         self.y[:] = self.ss.C @ self.x + self.ss.D @ self.u + self.ss.y_offset
 
@@ -330,16 +336,20 @@ class FuselageAdapter(AcsrSlave):
         if not step_size > 0.0:
             return self.reject_step(f"step_size = {step_size!r} s is outside the valid range "
                                     "(0, inf)")
-        sim = self._simulator(step_size)
-        u, u_end = self._u_step, self._u_end
-        u[:] = self.u
-        u_end[:] = self.u
+        sim = self._simulators.get(step_size)
+        if sim is None:
+            sim = self._simulator(step_size)
         v = self.values
         amplitude = v["exc.amplitude"]
         if amplitude != 0.0:
+            u, u_end = self._u_step, self._u_end
+            u[:] = self.u
+            u_end[:] = self.u
             k, omega, phase = v["exc.component"] - 1, v["exc.frequency"], v["exc.phase"]
             u[k] += amplitude * math.sin(omega * current_time + phase)
             u_end[k] += amplitude * math.sin(omega * (current_time + step_size) + phase)
+        else:
+            u = u_end = self.u  # held inputs: the same values at both ends
         sim.set_state(self.x)
         self.y[:] = sim.step(u, u_end)
         self.x[:] = sim.state

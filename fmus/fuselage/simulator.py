@@ -85,6 +85,7 @@ class FuselageSimulator:
         self._zf = np.zeros(nx + 2 * nu + 1)
         self._zf[-1] = 1.0
         self._out = np.zeros(nx + ny)
+        self._x = self._z[:nx]  # the state (a view)
         self._time = 0.0
         self.set_state(ss.x0 if x0 is None else x0)
 
@@ -140,6 +141,9 @@ class FuselageSimulator:
 
     def set_state(self, state: dict | np.ndarray) -> None:
         """Restore a state from :meth:`get_state` (or set a bare state vector, time kept)."""
+        if type(state) is np.ndarray and state.shape == self._x.shape:
+            self._x[...] = state  # a bare state vector of the right shape: one copy
+            return
         if isinstance(state, dict):
             x = np.asarray(state["x"], dtype=float)
             t = float(state["time"])

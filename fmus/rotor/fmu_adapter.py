@@ -27,16 +27,21 @@ a multiple of 2 deg is therefore *handled*, not refused: its sub-steps are a lit
 ``max_step_deg``.  A step size that is not positive and finite is rejected (``fmi2Discard``,
 instance usable).
 
-The FMU state (``fmi2GetFMUstate``) holds a copy of the simulator's complete state
-(:meth:`RotorSimulator.get_state`: time, azimuth, modal coordinates and rates of every blade,
-loads, held hub input) and of the adapter's values and output arrays; the model, the simulator
-object and the trim result are read-only after initialisation and shared.
+The FMU state (``fmi2GetFMUstate``, :class:`fmus.fmi.state.FlatStateMixin`) is one copy of
+the adapter's state vector (inputs and outputs: every Real input and output is a view of it,
+in value-reference order, so one ``fmi2GetReal`` of the outputs is one slice), one copy of the
+simulator's :attr:`RotorSimulator.state_vector` (modal coordinates, rates and accelerations of
+every blade, held hub input, loads) with its time and azimuth, and the adapter's scalars and
+parameter values, in a pooled state object; the model, the simulator object and the trim
+result are read-only after initialisation and shared.
 """
 
 from __future__ import annotations
 
 import math
 from typing import Any, ClassVar
+
+import numpy as np
 
 from ..fmi import DefaultExperiment
 from ..fmi.slave import AcsrSlave
@@ -186,8 +191,12 @@ class RotorAdapter(AcsrSlave):
 
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=DEFAULT_STOP,
                                            step_size=DEFAULT_STEP)
-    shared_attributes: ClassVar[tuple[str, ...]] = ("params", "model", "trim_result", "sim")
-    _SIM_STATE: ClassVar[str] = "__rotor_simulator_state__"
+    shared_attributes: ClassVar[tuple[str, ...]] = ("params", "model", "trim_result", "sim",
+                                                    "_publish_args")
+    #: the adapter's arrays in the state vector, in value-reference order
+    STATE_ARRAYS: ClassVar[tuple[str, ...]] = ("hub_in", "hub_out", "psi_out", "tip",
+                                               "trim_controls", "trim_loads", "imass",
+                                               "loads_out")
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
@@ -195,6 +204,8 @@ class RotorAdapter(AcsrSlave):
         self.model: BladeModel | None = None
         self.trim_result: Any = None
         self.sim: RotorSimulator | None = None
+        #: views and tables of the output equations, set in setup (see _publish)
+        self._publish_args: tuple[Any, ...] | None = None
         physics: list[str] = []
         self.declare_integer("Nb", causality="parameter", start=_DEFAULTS.Nb,
                              min=_range("Nb")[0], max=_range("Nb")[1],
@@ -231,10 +242,9 @@ class RotorAdapter(AcsrSlave):
         self.declare_table("hub_in", HUB_INPUTS, causality="input")
         self.declare_table("hub_out", [(n, u, 0.0, d) for n, u, d in HUB_OUTPUTS],
                            causality="output", depends_on=physics, feedthrough=())
-        self.declare_real("psi", causality="output", unit="rad", depends_on=(),
-                          feedthrough=(),
-                          description="blade-1 azimuth (0 over the tail, growing with "
-                                      "rotation; not wrapped)")
+        self.declare_table("psi_out", [("psi", "rad", 0.0, "blade-1 azimuth (0 over the "
+                                               "tail, growing with rotation; not wrapped)")],
+                           causality="output", depends_on=(), feedthrough=())
         self.declare_table("tip", [("tip.w", "m", 0.0, "blade-1 tip flap displacement, up"),
                                    ("tip.v", "m", 0.0, "blade-1 tip lag displacement, lead"),
                                    ("tip.phi", "rad", 0.0, "blade-1 tip elastic twist, nose "
@@ -248,6 +258,7 @@ class RotorAdapter(AcsrSlave):
                            causality="output", depends_on=_IMASS_PARAMETERS, feedthrough=())
         self.declare_table("loads_out", [(n, u, 0.0, d) for n, u, d in CONTRACT_LOAD_OUTPUTS],
                            causality="output", depends_on=physics, feedthrough=())
+        self.pack_state_arrays(self.STATE_ARRAYS)
 
     # ------------------------------------------------------------------ life cycle
     def rotor_parameters(self) -> RotorParameters:
@@ -278,14 +289,40 @@ class RotorAdapter(AcsrSlave):
                                  result.phiS, result.inflow)
         self.trim_loads[:] = result.mean_hub_loads
         self.imass[:] = sim.add_back_mass.reshape(-1)
+        self._publish_args = self._output_equations(sim)
         self._publish()
 
+    @staticmethod
+    def _output_equations(sim: RotorSimulator) -> tuple[Any, ...]:
+        """Views of the simulator's state vector and the tables :meth:`_publish` needs.
+
+        The simulator restores states in place, so the views stay valid for its lifetime.
+        ``loads.*`` is :attr:`RotorSimulator.rigid_hub_loads` and ``tip.*`` is
+        :meth:`RotorSimulator.tip_response`, evaluated by the same numpy operations into
+        the output arrays (bitwise the same numbers, no temporaries).
+        """
+        model = sim.model
+        nb, n = model.params.Nb, model.n_dof
+        vector = sim.state_vector
+        q1 = vector[0:n].reshape(1, n)  # blade 1's coordinates, as tip_response sees them
+        nw, nv = model.n_flap, model.n_lag
+        hub_acc = vector[3 * nb * n + 12:3 * nb * n + 18]
+        tables = model.tables
+        return (sim.hub_loads, sim.blade_hub_loads, model.interface_mass, hub_acc,
+                np.zeros(6), q1[:, :nw], q1[:, nw:nw + nv], q1[:, nw + nv:], tables.tip_w,
+                tables.tip_v, tables.tip_t, float(model.params.R))
+
     def _publish(self) -> None:
-        sim = self.sim
-        self.hub_out[:] = sim.hub_loads
-        self.loads_out[:] = sim.rigid_hub_loads
-        self.tip[:] = sim.tip_response()
-        self.values["psi"] = sim.psi
+        (hub_loads, blade_loads, rigid_mass, hub_acc, scratch, qw, qv, qt, tip_w, tip_v,
+         tip_t, radius) = self._publish_args
+        self.hub_out[...] = hub_loads
+        np.matmul(rigid_mass, hub_acc, out=scratch)
+        np.add(blade_loads, scratch, out=self.loads_out)
+        tip = self.tip
+        tip[0] = (qw @ tip_w)[0] * radius
+        tip[1] = (qv @ tip_v)[0] * radius
+        tip[2] = (qt @ tip_t)[0]
+        self.psi_out[0] = self.sim.psi
 
     def step(self, current_time: float, step_size: float) -> bool | None:
         """Advance the rotor by ``step_size`` [s] with the hub inputs held; publish outputs."""
@@ -297,15 +334,6 @@ class RotorAdapter(AcsrSlave):
         return True
 
     # ------------------------------------------------------------------ state
-    def _get_fmu_state(self) -> dict[str, Any]:
-        state = super()._get_fmu_state()
-        state[self._SIM_STATE] = None if self.sim is None else self.sim.get_state()
-        return state
-
-    def _set_fmu_state(self, state: dict[str, Any]) -> None:
-        state = dict(state)
-        sim_state = state.pop(self._SIM_STATE, None)
-        super()._set_fmu_state(state)
-        if sim_state is not None and self.sim is not None:
-            self.sim.set_state(sim_state)
-
+    def state_core(self) -> RotorSimulator | None:
+        """The simulator: its state vector is saved with the adapter's (None before setup)."""
+        return self.sim

@@ -18,6 +18,13 @@ loads and interface-mass term.  The end-state accelerations are the next call's 
 when that call gets bitwise the same hub kinematics (hub held); they are then reused instead of
 evaluated again (same function, same arguments: the same numbers).  ``set_state`` and a changed
 hub vector switch the reuse off.  Without numba the plain numpy path is used.
+
+State storage: the complete state apart from ``time`` and ``psi`` lives in ONE contiguous float64
+array, :attr:`RotorSimulator.state_vector` = ``[q, q', q'' (Nb x n_dof each, row-major), held hub
+kinematics (18), blades' own hub loads (6), hub_loads (6)]``; ``q``, ``qd`` and the loads are
+views of it, updated in place.  Saving a state is one copy of that vector and the two scalars
+(:meth:`RotorSimulator.state_scalars`), restoring one copy back
+(:meth:`RotorSimulator.restore_state_vector`): what the Rotor FMU's fmi2Get/SetFMUstate do.
 """
 
 from __future__ import annotations
@@ -131,7 +138,19 @@ class RotorSimulator:
             if not np.all(np.isfinite(a)):
                 raise RotorInputError(f"{name} contains non-finite values; valid range finite")
             arrays.append(np.ascontiguousarray(a))
-        self._q, self._qd = arrays
+        # one contiguous state vector; the state arrays are views of it, updated in place
+        size = nb * n
+        self._state_vector = np.zeros(3 * size + 30)
+        vec = self._state_vector
+        self._q = vec[0:size].reshape(nb, n)
+        self._qd = vec[size:2 * size].reshape(nb, n)
+        self._qdd = vec[2 * size:3 * size].reshape(nb, n)
+        self._hub = vec[3 * size:3 * size + 18]
+        self._loads12 = vec[3 * size + 18:3 * size + 30]
+        self.blade_hub_loads = self._loads12[0:6]
+        self.hub_loads = self._loads12[6:12]
+        self._q[...] = arrays[0]
+        self._qd[...] = arrays[1]
         # compiled fast path: all constant tables in one array (one argument to unbox per call)
         self._fast = bool(model.use_numba and kernels._rk4_packed is not None)
         if self._fast:
@@ -141,7 +160,6 @@ class RotorSimulator:
         self._reuse_k1 = False  # True once _qdd is the compiled end evaluation at this state
         self.time = 0.0
         self.psi = float(psi0)
-        self._hub = np.zeros(18)
         self._update_outputs(self._hub)
 
     # ------------------------------------------------------------------ construction
@@ -164,9 +182,9 @@ class RotorSimulator:
         _, loads, qdd = kernels.evaluate(psis, self._q, self._qd, zero, hubs, self._consts,
                                          m.damping, m._minv, *m._tab_args, True,
                                          use_numba=m.use_numba)
-        self._qdd = np.ascontiguousarray(qdd)
-        self.blade_hub_loads = loads.sum(axis=0)
-        self.hub_loads = self.blade_hub_loads + self.add_back_mass @ hub[12:18]
+        self._qdd[...] = qdd
+        self.blade_hub_loads[...] = loads.sum(axis=0)
+        self.hub_loads[...] = self.blade_hub_loads + self.add_back_mass @ hub[12:18]
 
     def step(self, dt: float, hub=None) -> np.ndarray:
         """Advance by ``dt`` seconds with the hub kinematics held over the step.
@@ -212,9 +230,8 @@ class RotorSimulator:
             self.psi = float(psi_end)
             self.time += dt
             self._reuse_k1 = True
-            self.blade_hub_loads = out[0:6]
-            loads = self.hub_loads = out[6:12]
-            return loads.copy()
+            self._loads12[...] = out[0:12]  # blade_hub_loads, hub_loads (views)
+            return out[6:12].copy()
         if not math.isfinite(h18.sum()):
             check_hub(h18, 1)
         h18 = h18.copy()
@@ -222,10 +239,10 @@ class RotorSimulator:
             self.psi, h, nsteps, self._q, self._qd, h18, *self._kernel_args)
         self.psi = float(psi_end)
         self.time += dt
-        self._qdd = qdd
-        self._hub = h18
-        self.blade_hub_loads = loads
-        self.hub_loads = loads + self.add_back_mass @ h18[12:18]
+        self._qdd[...] = qdd
+        self._hub[...] = h18
+        self.blade_hub_loads[...] = loads
+        self.hub_loads[...] = loads + self.add_back_mass @ h18[12:18]
         return self.hub_loads.copy()
 
     # ------------------------------------------------------------------ outputs / state
@@ -264,16 +281,51 @@ class RotorSimulator:
             raise RotorInputError("state must come from RotorSimulator.get_state()")
         s = state  # every array is copied below, so the state can be restored again
         nb, n = self.model.params.Nb, self.model.n_dof
-        if s.q.shape != (nb, n) or s.qd.shape != (nb, n):
-            raise RotorInputError(f"state arrays have shape {s.q.shape}; valid: ({nb}, {n})")
-        self.time, self.psi = float(s.time), float(s.psi)
+        if np.shape(s.q) != (nb, n) or np.shape(s.qd) != (nb, n):
+            raise RotorInputError(f"state arrays have shape {np.shape(s.q)}; valid: "
+                                  f"({nb}, {n})")
         if np.shape(s.qdd) != (nb, n) or np.shape(s.hub) != (18,):
             raise RotorInputError(f"state arrays qdd, hub have shapes {np.shape(s.qdd)}, "
                                   f"{np.shape(s.hub)}; valid: ({nb}, {n}), (18,)")
-        self._q = np.array(s.q, dtype=float, order="C")
-        self._qd = np.array(s.qd, dtype=float, order="C")
-        self._qdd = np.array(s.qdd, dtype=float, order="C")
-        self.blade_hub_loads = np.array(s.blade_hub_loads, dtype=float)
-        self.hub_loads = np.array(s.hub_loads, dtype=float)
-        self._hub = np.array(s.hub, dtype=float, order="C")
+        if np.shape(s.blade_hub_loads) != (6,) or np.shape(s.hub_loads) != (6,):
+            raise RotorInputError(f"state arrays blade_hub_loads, hub_loads have shapes "
+                                  f"{np.shape(s.blade_hub_loads)}, {np.shape(s.hub_loads)}; "
+                                  "valid: (6,), (6,)")
+        self.time, self.psi = float(s.time), float(s.psi)
+        self._q[...] = s.q
+        self._qd[...] = s.qd
+        self._qdd[...] = s.qdd
+        self.blade_hub_loads[...] = s.blade_hub_loads
+        self.hub_loads[...] = s.hub_loads
+        self._hub[...] = s.hub
+        self._reuse_k1 = False
+
+    # ------------------------------------------------------------------ flat state
+    @property
+    def state_vector(self) -> np.ndarray:
+        """The live state vector (module docstring): ``q, q', q''`` (Nb x n_dof each), held
+        hub kinematics (18), blades' own hub loads (6), ``hub_loads`` (6).  A view: copy it
+        to keep it; never write to it (use :meth:`restore_state_vector`)."""
+        return self._state_vector
+
+    def state_scalars(self) -> tuple[float, float]:
+        """``(time [s], psi [rad])``: the rest of the state, beside :attr:`state_vector`."""
+        return (self.time, self.psi)
+
+    def restore_state_vector(self, vector: np.ndarray, scalars: tuple[float, float]) -> None:
+        """Restore a state saved as ``state_vector.copy()`` and :meth:`state_scalars`.
+
+        Bitwise the state it was saved from; the saved arrays are copied (reusable).
+
+        Raises
+        ------
+        RotorInputError
+            ``vector`` does not have the shape of :attr:`state_vector`.
+        """
+        target = self._state_vector
+        if type(vector) is not np.ndarray or vector.shape != target.shape:
+            raise RotorInputError(f"state vector has shape {np.shape(vector)}; valid: "
+                                  f"{target.shape}")
+        target[...] = vector
+        self.time, self.psi = scalars
         self._reuse_k1 = False
