@@ -11,6 +11,11 @@ the end of the step after stepping every FMU from the same saved state with ``u`
 - :class:`IqnIls`: interface quasi-Newton with an inverse Jacobian from a least-squares model
   (Degroote, Bathe and Vierendeels 2009), optionally reusing the secant pairs of the last few
   communication steps.
+- The master's hot path (:func:`start_step_rows`, :func:`gather_rows`,
+  :func:`interface_defect`, :func:`newton_update`, :func:`push_history`): compiled loops over
+  the rows of the input vector (numba, cached on disk; plain Python without numba), one call
+  per task instead of a dozen numpy calls on vectors of a few dozen entries (each numpy call
+  costs 0.5-2 us there, a kernel call 0.3-0.8 us).
 - :class:`InterfaceNewton`: Newton's method on the interface with a fixed Jacobian of the
   fixed-point map, estimated once by finite differences through get/set state (the master's
   loop-gain Jacobian; interface-Jacobian-based co-simulation, Sicklinger et al. 2014).  For an
@@ -22,6 +27,13 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
+
+try:
+    from numba import njit
+except ImportError:  # pragma: no cover - numba missing: the same loops in Python
+    def njit(*args, **kwargs):
+        """Stand-in for ``numba.njit``: the undecorated function."""
+        return args[0] if args and callable(args[0]) else (lambda function: function)
 
 
 class Aitken:
@@ -169,6 +181,11 @@ class InterfaceNewton:
             raise RuntimeError("InterfaceNewton.set_jacobian was not called")
         return u + self._inverse @ (h - u)
 
+    @property
+    def inverse(self) -> np.ndarray | None:
+        """``(I - J)^-1`` of the run (None before :meth:`set_jacobian` or without unknowns)."""
+        return self._inverse
+
 
 def make_accelerator(name: str, omega0: float = 0.5,
                      reuse: int = 4) -> Aitken | IqnIls | InterfaceNewton:
@@ -180,3 +197,107 @@ def make_accelerator(name: str, omega0: float = 0.5,
     if name == "newton":
         return InterfaceNewton()
     raise ValueError(f"accelerator = {name!r} is not one of 'aitken', 'iqn-ils', 'newton'")
+
+
+# ------------------------------------------------------------------ hot-path kernels
+# Rows are indices into the master's input vector ``u``; ``src``, ``factor``, ``offset`` are the
+# master's per-row connection arrays (the input of row k is ``y[src[k]] * factor[k] +
+# offset[k]``); ``start`` holds the inputs implied at the step start (midpoint hold).
+
+
+@njit(cache=True)
+def gather_rows(y: np.ndarray, src: np.ndarray, factor: np.ndarray, offset: np.ndarray,
+                rows: np.ndarray, start: np.ndarray, midpoint: bool, u: np.ndarray) -> None:
+    """``u[k] = y[src[k]] * factor[k] + offset[k]`` for every ``k`` in ``rows`` (midpoint
+    hold: the mean of that and ``start[k]``)."""
+    for j in range(rows.shape[0]):
+        k = rows[j]
+        value = y[src[k]] * factor[k] + offset[k]
+        if midpoint:
+            value = 0.5 * (value + start[k])
+        u[k] = value
+
+
+@njit(cache=True)
+def start_step_rows(y: np.ndarray, src: np.ndarray, factor: np.ndarray, offset: np.ndarray,
+                    u: np.ndarray, start: np.ndarray, rows: np.ndarray, history: np.ndarray,
+                    samples: int, weights: np.ndarray) -> None:
+    """Step start of the iterative scheme: every input the value implied by the outputs ``y``
+    (copied to ``start``), then the unknown ``rows`` their predictor, the polynomial through
+    their last ``samples`` converged values (``history``, newest first) with
+    ``weights[samples - 1]`` (none when ``samples`` is 0)."""
+    for k in range(src.shape[0]):
+        value = y[src[k]] * factor[k] + offset[k]
+        u[k] = value
+        start[k] = value
+    if samples > 0:
+        w = weights[samples - 1]
+        for i in range(rows.shape[0]):
+            value = 0.0
+            for j in range(samples):
+                value += w[j] * history[j, i]
+            u[rows[i]] = value
+
+
+@njit(cache=True)
+def interface_defect(y: np.ndarray, src: np.ndarray, factor: np.ndarray, offset: np.ndarray,
+                     start: np.ndarray, midpoint: bool, u: np.ndarray, rows: np.ndarray,
+                     scale: np.ndarray, rtol: float, atol: float, residual: np.ndarray,
+                     implied: np.ndarray) -> tuple[bool, float]:
+    """Residual ``H(u) - u`` over the unknown ``rows`` (into ``residual``; ``H(u)`` into
+    ``implied``), with the running magnitudes ``scale`` of the implied values updated first.
+
+    Returns
+    -------
+    converged : bool
+        Every ``|H(u) - u| <= rtol * scale + atol`` (False if any is NaN).
+    worst : float
+        ``max |H(u) - u| / scale`` (a zero scale counts as 1; NaN if any residual is) [-].
+    """
+    converged = True
+    worst = 0.0
+    invalid = False
+    for i in range(rows.shape[0]):
+        k = rows[i]
+        value = y[src[k]] * factor[k] + offset[k]
+        if midpoint:
+            value = 0.5 * (value + start[k])
+        implied[i] = value
+        magnitude = abs(value)
+        if magnitude > scale[i]:
+            scale[i] = magnitude
+        d = value - u[k]
+        residual[i] = d
+        ad = abs(d)
+        if not ad <= rtol * scale[i] + atol:
+            converged = False
+        ratio = ad / (scale[i] if scale[i] > 0.0 else 1.0)
+        if ratio > worst:
+            worst = ratio
+        elif ratio != ratio:
+            invalid = True
+    if invalid:
+        worst = np.nan
+    return converged, worst
+
+
+@njit(cache=True)
+def newton_update(inverse: np.ndarray, residual: np.ndarray, u: np.ndarray,
+                  rows: np.ndarray) -> None:
+    """``u[rows] += inverse @ residual`` (the Newton step of :class:`InterfaceNewton`)."""
+    n = rows.shape[0]
+    for i in range(n):
+        value = 0.0
+        for j in range(n):
+            value += inverse[i, j] * residual[j]
+        u[rows[i]] += value
+
+
+@njit(cache=True)
+def push_history(history: np.ndarray, u: np.ndarray, rows: np.ndarray) -> None:
+    """Shift the predictor's history one step older and store ``u[rows]`` as the newest."""
+    for j in range(history.shape[0] - 1, 0, -1):
+        for i in range(rows.shape[0]):
+            history[j, i] = history[j - 1, i]
+    for i in range(rows.shape[0]):
+        history[0, i] = u[rows[i]]

@@ -15,7 +15,9 @@ communication step ``h``:
     the loop gain is estimated at the start (:mod:`orchestrator.loop_gain`): Gauss-Seidel when
     it is below ``gain_threshold``, otherwise the iterative scheme.
 
-Optional polynomial extrapolation of the held inputs (:mod:`orchestrator.extrapolation`).
+Optional polynomial extrapolation of the held inputs (:mod:`orchestrator.extrapolation`); the
+iterative scheme starts each step's unknowns from a polynomial predictor through their
+converged values of the last steps.
 Connectors start from the FMUs' outputs after initialisation.  Per step the master moves values
 between contiguous float64 vectors that the FMUs read and write through pointers prepared once
 (:mod:`orchestrator.unit`), so its own bookkeeping costs a few microseconds per step.
@@ -33,7 +35,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .coupling import InterfaceNewton, make_accelerator
+from .coupling import (
+    InterfaceNewton,
+    gather_rows,
+    interface_defect,
+    make_accelerator,
+    newton_update,
+    push_history,
+    start_step_rows,
+)
 from .errors import MasterError
 from .extrapolation import hold_weights
 from .loop_gain import LoopGain, estimate_loop_gain
@@ -62,7 +72,8 @@ class MasterOptions:
     order
         Gauss-Seidel order (component names, each once); default the SSD order.
     extrapolation
-        Degree 0..3 of the input polynomial (0: plain hold of the latest value).
+        Degree 0..3 of the input polynomial of Jacobi and Gauss-Seidel (0: plain hold of the
+        latest value); the iterative scheme's first guess is ``predictor``.
     accelerator
         ``"iqn-ils"``, ``"aitken"`` or ``"newton"`` (iterative scheme; ``"newton"`` uses the
         interface Jacobian estimated by finite differences at the start of each run, fixed
@@ -71,7 +82,9 @@ class MasterOptions:
         Iterations per step of the iterative scheme, >= 1.
     rtol, atol
         Convergence of the iterative scheme: every channel's residual below
-        ``rtol * scale + atol`` (``scale``: the channel's running magnitude, in its unit).
+        ``rtol * scale + atol`` (``scale``: the channel's running magnitude, in its unit, over
+        the master's steps so far; kept across :meth:`Master.run` calls and in snapshots, so a
+        run split into several calls steps as one run).
     omega0
         First relaxation factor of the accelerators [-].
     reuse
@@ -90,6 +103,13 @@ class MasterOptions:
         Iterative scheme: FMUs stepped one after another in ``order`` within an iteration,
         each with the freshest outputs (``"gauss-seidel"``; the fixed point is then over the
         inputs whose source steps later) or all from the same inputs (``"jacobi"``).
+    predictor
+        Iterative scheme: degree 0..3 of the polynomial through the converged unknowns of the
+        last steps that gives each step's first pass its guess (0: the values implied by the
+        outputs at the step start).  Only the number of passes depends on it, not the
+        converged answer.  None (default): ``extrapolation`` when it is > 0, else 3 (cubic:
+        on a smooth interface its error is of order ``h^4``, so one Newton correction
+        usually converges the step).
     explicit
         Iterative scheme: components coupled explicitly (Jacobi-like) inside it: every
         connection into or out of them holds the value implied by the outputs at the step
@@ -115,6 +135,7 @@ class MasterOptions:
     hold: str = "end"
     sweep: str = "gauss-seidel"
     explicit: list[str] | None = None
+    predictor: int | None = None
 
     def validate(self) -> None:
         """Raise MasterError naming the first option outside its valid range."""
@@ -132,6 +153,8 @@ class MasterOptions:
             raise MasterError(
                 f"extrapolation = {self.extrapolation} is outside the valid range 0..3"
             )
+        if self.predictor is not None and not 0 <= self.predictor <= 3:
+            raise MasterError(f"predictor = {self.predictor} is outside the valid range 0..3")
         if self.max_iterations < 1:
             raise MasterError(
                 f"max_iterations = {self.max_iterations} is outside the valid range >= 1"
@@ -154,7 +177,8 @@ class Snapshot:
 
     ``units`` are the FMU instances whose states were saved (a component replaced later by
     :meth:`Master.replace_component` no longer matches), ``out_names`` / ``in_names`` the layout
-    of ``outputs`` / ``inputs``.
+    of ``outputs`` / ``inputs``.  ``interface`` is the iterative scheme's state over the inputs
+    (:class:`InterfaceState`), None before its first step.
     """
 
     time: float
@@ -164,6 +188,50 @@ class Snapshot:
     units: list = field(default_factory=list)
     out_names: list[str] = field(default_factory=list)
     in_names: list[str] = field(default_factory=list)
+    interface: InterfaceState | None = None
+
+
+@dataclass
+class InterfaceState:
+    """What the iterative scheme carries from one communication step to the next, per input
+    row (the master's input layout), so that a run split into several :meth:`Master.run`
+    calls, or continued from a snapshot, steps exactly as one run.
+
+    Attributes
+    ----------
+    scale
+        Running magnitude of each input [its unit]: the convergence test's ``scale``.
+    history
+        Converged inputs of the last steps, newest first, shape ``(p + 1, n_in)`` (the
+        predictor's samples).
+    samples
+        How many rows of ``history`` hold steps (0 .. p + 1).
+    """
+
+    scale: np.ndarray
+    history: np.ndarray
+    samples: int = 0
+
+    def copy(self) -> InterfaceState:
+        """An independent copy."""
+        return InterfaceState(self.scale.copy(), self.history.copy(), self.samples)
+
+    def relaid(self, names: list[str], new_names: list[str],
+               inputs: np.ndarray) -> InterfaceState:
+        """The same state over another input layout ``new_names`` (by name; an input without
+        a saved value takes its current value ``inputs`` as its scale and as every sample of
+        its history, i.e. a hold)."""
+        if names == new_names:
+            return self.copy()
+        pos = {name: i for i, name in enumerate(names)}
+        scale = np.abs(inputs)
+        history = np.repeat(inputs[None, :], len(self.history), axis=0)
+        for k, name in enumerate(new_names):
+            i = pos.get(name)
+            if i is not None:
+                scale[k] = self.scale[i]
+                history[:, k] = self.history[:, i]
+        return InterfaceState(scale, history, self.samples)
 
 
 class Master:
@@ -198,6 +266,7 @@ class Master:
         self.algorithm = options.algorithm
         self.time = self.system.start_time
         self._snapshots: list[Snapshot] = []
+        self._interface: InterfaceState | None = None  # the iterative scheme's, per input
         try:
             self._layout()
         except BaseException:
@@ -507,37 +576,22 @@ class Master:
             unit.steps += n_steps
         return None
 
-    def _run_iterative(self, t0: float, n_steps: int, every: int, rec_t: np.ndarray,
-                       rec_y: np.ndarray, rec_u: np.ndarray,
-                       stats: RunStatistics) -> np.ndarray:
-        """Iterative coupling with rollback; returns the residual left in each step [-]."""
-        units, y, u, h = self.units, self.outputs, self.inputs, self.step
-        opts = self.options
-        p = opts.extrapolation
-        hist = np.zeros((p + 1, len(y)))
-        w_pred = hold_weights(p, fresh=False, at=1.0)
-        y_pred = np.empty_like(y)
-        implied = np.empty_like(u)
-        accel = make_accelerator(opts.accelerator, opts.omega0, opts.reuse)
-        scale = np.abs(u)
-        residuals = np.empty(n_steps)
-        rtol, atol, max_it = opts.rtol, opts.atol, opts.max_iterations
-        midpoint = opts.hold == "mid"
-        start_values = np.empty_like(u)
-        serial = opts.sweep == "gauss-seidel"
-        # unknowns of the fixed point: all inputs (parallel sweep) or, in a Gauss-Seidel sweep,
-        # the inputs whose source FMU steps later (the others follow within the sweep)
-        unknown = np.flatnonzero(~self.fresh_rows) if serial else np.arange(len(u))
-        # connections of explicit components keep their step-start values (not iterated)
+    def _iterative_plan(self, serial: bool) -> tuple[np.ndarray, list, list, list]:
+        """Layout of the iterative scheme: the unknown rows of the fixed point, the units
+        stepped once per step, the iterated units, and the sweep (unit, its fresh input rows)
+        in stepping order."""
+        units = self.units
         held = self.held_rows
-        unknown = unknown[~held[unknown]]
-        if isinstance(accel, InterfaceNewton):
-            accel.set_jacobian(self._fixed_point_jacobian(unknown, serial))
+        # unknowns: all inputs (parallel sweep) or, in a Gauss-Seidel sweep, the inputs whose
+        # source FMU steps later (the others follow within the sweep); connections of
+        # explicit components keep their step-start values (not iterated)
+        unknown = np.flatnonzero(~self.fresh_rows) if serial else np.arange(len(self.inputs))
+        unknown = np.ascontiguousarray(unknown[~held[unknown]], dtype=np.intp)
         # explicit components: all their inputs are held and their outputs feed held rows
         # only, so they step once per communication step (before the iterations, in order)
         # with the same result as re-stepping them in every iteration, and need no rollback
         names = list(self.system.components)
-        explicit = {names.index(n) for n in (opts.explicit or [])}
+        explicit = {names.index(n) for n in (self.options.explicit or [])}
         once = [units[i] for i in self.order if i in explicit]
         iterated = [units[i] for i in range(len(units)) if i not in explicit]
         sweep = []
@@ -546,21 +600,58 @@ class Master:
                 continue
             a, b = self.in_slices[i]
             idx = a + np.flatnonzero(self.fresh_rows[a:b]) if serial else np.arange(0)
-            idx = idx[~held[idx]]
-            sweep.append((units[i], idx, self.src[idx], self.factor[idx], self.offset[idx]))
-        affine = self.affine
+            sweep.append((units[i], np.ascontiguousarray(idx[~held[idx]], dtype=np.intp)))
+        return unknown, once, iterated, sweep
+
+    def _run_iterative(self, t0: float, n_steps: int, every: int, rec_t: np.ndarray,
+                       rec_y: np.ndarray, rec_u: np.ndarray,
+                       stats: RunStatistics) -> np.ndarray:
+        """Iterative coupling with rollback; returns the residual left in each step [-].
+
+        Per step: every input takes the value implied by the outputs at the step start (the
+        held rows of explicit components keep it); the unknowns of the fixed point start from
+        the predictor, the polynomial through their converged values of the last steps
+        (:attr:`MasterOptions.predictor`); then the iterated FMUs are stepped, rolled back and
+        re-stepped until the unknowns agree with the inputs implied by the outputs at the step
+        end.  The bookkeeping is compiled loops over the unknown rows only
+        (:mod:`orchestrator.coupling` kernels, preallocated buffers): the fresh rows of a
+        Gauss-Seidel sweep agree by construction, held rows are not iterated.
+        """
+        y, u, h = self.outputs, self.inputs, self.step
+        opts = self.options
+        rtol, atol, max_it = float(opts.rtol), float(opts.atol), opts.max_iterations
+        midpoint = opts.hold == "mid"
+        serial = opts.sweep == "gauss-seidel"
+        unknown, once, iterated, plan = self._iterative_plan(serial)
+        accel = make_accelerator(opts.accelerator, opts.omega0, opts.reuse)
+        newton = isinstance(accel, InterfaceNewton)
+        if newton:
+            accel.set_jacobian(self._fixed_point_jacobian(unknown, serial))
+        inverse = accel.inverse if newton else None
+        newton = newton and inverse is not None
+        n_u = len(unknown)
+        src, factor, offset = self.src, self.factor, self.offset
+        residual = np.empty(n_u)       # H(u) - u over the unknowns
+        implied = np.empty(n_u)        # H(u)
+        start = np.empty_like(u)       # the inputs implied at the step start
+        p = opts.predictor if opts.predictor is not None else (opts.extrapolation or 3)
+        carry = self._interface
+        if carry is None or carry.history.shape != (p + 1, len(u)):
+            carry = InterfaceState(np.abs(u), np.zeros((p + 1, len(u))))
+        self._interface = carry
+        scale = carry.scale[unknown]  # running magnitude of each unknown
+        history = np.ascontiguousarray(carry.history[:, unknown])  # converged, newest first
+        samples = carry.samples
+        weights = np.zeros((p + 1, p + 1))  # row m - 1: u_(n-1) .. u_(n-m) -> u_n
+        for m, w in enumerate(hold_weights(p, fresh=False, at=1.0), start=1):
+            weights[m - 1, :m] = w
+        residuals = np.empty(n_steps)
+        rollbacks = iterations = not_converged = 0
+        it_max = stats.iterations_max
         for n in range(n_steps):
             t = t0 + n * h
-            if midpoint:
-                self._gather(y, start_values)
-            if p:
-                hist[1:] = hist[:-1]
-                hist[0] = y
-                m = min(n + 1, p + 1)
-                np.dot(w_pred[m - 1], hist[:m], out=y_pred)
-                self._gather(y_pred, u)
-            else:
-                self._gather(y, u)
+            start_step_rows(y, src, factor, offset, u, start, unknown, history, samples,
+                            weights)
             if n % every == 0:
                 k = n // every
                 rec_t[k] = t
@@ -577,41 +668,47 @@ class Master:
                     if it:
                         for unit, state in zip(iterated, states, strict=True):
                             unit.set_state(state, t)
-                        stats.rollbacks += 1
-                    for unit, idx, src_i, f_i, o_i in sweep:
+                    for unit, idx in plan:
                         if len(idx):  # fresh inputs from the FMUs already stepped
-                            value = y[src_i]
-                            if affine:
-                                value = value * f_i + o_i
-                            if midpoint:
-                                value = 0.5 * (value + start_values[idx])
-                            u[idx] = value
+                            gather_rows(y, src, factor, offset, idx, start, midpoint, u)
                         unit.set_inputs(t)
                         unit.do_step(t, h, False)
                         unit.get_outputs(t)
                         unit.steps += 1
-                    self._gather(y, implied)
-                    if midpoint:  # trapezoidal hold: mean of the step's start and end values
-                        implied += start_values
-                        implied *= 0.5
-                    np.maximum(scale, np.abs(implied), out=scale)
-                    safe = np.where(scale > 0.0, scale, 1.0)
-                    defect = np.abs(implied - u)
-                    defect[held] = 0.0
-                    if np.all(defect <= rtol * scale + atol):
+                    converged, worst = interface_defect(y, src, factor, offset, start,
+                                                        midpoint, u, unknown, scale, rtol,
+                                                        atol, residual, implied)
+                    if converged:
                         break
                     if it + 1 < max_it:
-                        u[unknown] = accel.next(u[unknown], implied[unknown], safe[unknown])
+                        if newton:  # u += (I - J)^-1 (H(u) - u)
+                            newton_update(inverse, residual, u, unknown)
+                        else:
+                            safe = np.where(scale > 0.0, scale, 1.0)
+                            u[unknown] = accel.next(u[unknown], implied.copy(), safe)
                 else:
-                    stats.not_converged_steps += 1
+                    not_converged += 1
             finally:
                 for unit, state in zip(iterated, states, strict=True):
                     unit.free_state(state)
-            stats.iterations_total += it + 1
-            stats.iterations_max = max(stats.iterations_max, it + 1)
-            residuals[n] = float(np.max(defect / safe)) if len(u) else 0.0
+            rollbacks += it
+            iterations += it + 1
+            if it >= it_max:
+                it_max = it + 1
+            residuals[n] = worst
+            if p:  # the converged unknowns join the predictor's history
+                push_history(history, u, unknown)
+                if samples <= p:
+                    samples += 1
             if n % every == 0:
                 rec_u[k] = u
+        carry.scale[unknown] = scale
+        carry.history[:, unknown] = history
+        carry.samples = samples
+        stats.rollbacks += rollbacks
+        stats.iterations_total += iterations
+        stats.iterations_max = it_max
+        stats.not_converged_steps += not_converged
         return residuals
 
     def _fixed_point_jacobian(self, unknown: np.ndarray, serial: bool) -> np.ndarray:
@@ -659,7 +756,8 @@ class Master:
             unit.require_state("a snapshot")
         states = [unit.get_state(self.time) for unit in self.units]
         snap = Snapshot(self.time, states, self.outputs.copy(), self.inputs.copy(),
-                        list(self.units), list(self.out_names), list(self.in_names))
+                        list(self.units), list(self.out_names), list(self.in_names),
+                        None if self._interface is None else self._interface.copy())
         self._snapshots.append(snap)
         return snap
 
@@ -704,6 +802,9 @@ class Master:
                 if name in old_out:
                     self.outputs[k] = old_out[name]
         self._copy_inputs(snapshot.in_names, snapshot.inputs)
+        self._interface = (None if snapshot.interface is None else
+                           snapshot.interface.relaid(snapshot.in_names, self.in_names,
+                                                     self.inputs))
         self.time = snapshot.time
 
     def _copy_inputs(self, names: list[str], values: np.ndarray) -> None:
@@ -827,6 +928,8 @@ class Master:
             unit.require_state("iterative coupling")
         unit.get_outputs(start)
         self._copy_inputs(old_in_names, old_in)
+        if self._interface is not None:
+            self._interface = self._interface.relaid(old_in_names, self.in_names, self.inputs)
         if replay is not None:
             self._replay(k, replay, old_cons, old_out, replay_rtol)
 
