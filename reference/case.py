@@ -77,7 +77,7 @@ def build_case(mu: float, n_blades: int = 4, n_harmonics: int = 12,
     n_harmonics : int
         Blade harmonics N_H of the isolated trim [-].
     n_elastic_modes : int or None
-        Fuselage elastic modes N_e (None: the fuselage default, all below 4 x Nb/rev).
+        Fuselage elastic modes N_e (None: the fuselage default, all below 12 x Nb/rev).
     fuselage_options, rotor_options : dict, optional
         Extra keyword arguments of ``FuselageOptions`` / ``RotorParameters``.
     interface_mass : {"instantaneous", "rigid"} or numpy.ndarray

@@ -236,15 +236,17 @@ class _LinearisedCoupledSystem:
 
 MAX_STEP_DEG = 1.0
 #: Largest |eigenvalue| x step of the fuselage model the RK4 transition may take [-]: RK4 is
-#: stable to 2.8 on the imaginary axis; 1.5 keeps the default model at 1 deg steps (its fastest
-#: eigenvalue gives 1.26 there) and the fastest, heavily damped modes of larger models stable.
+#: stable to 2.8 on the imaginary axis; 1.5 keeps a 4 x Nb/rev model at 1 deg steps (its fastest
+#: eigenvalue gives 1.26 there) and the fastest, heavily damped modes of larger models stable
+#: (the default 12 x Nb/rev model: 4917 1/s, 0.78 deg).
 MAX_OMEGA_STEP = 1.5
 
 
 def stable_step_deg(state_space, omega: float) -> float:
     """Azimuth step of the RK4 transition [deg]: :data:`MAX_STEP_DEG`, or less where the
     fuselage model's fastest eigenvalue would make ``|lambda| h`` exceed
-    :data:`MAX_OMEGA_STEP` (a model with many elastic modes; default models need 1 deg).
+    :data:`MAX_OMEGA_STEP` (a model with many elastic modes: 0.78 deg for the default
+    four-blade fuselage, 0.57 deg for five blades; 1 deg up to a 4 x Nb/rev cut-off).
 
     Parameters
     ----------
@@ -275,9 +277,10 @@ def floquet_analysis(case, solution, state_space=None, n_steps: int | None = Non
         Fuselage state space (default ``case.fuselage.state_space``; must be the one the
         solution was computed with).
     n_steps : int, optional
-        RK4 steps per period ``2 pi / Nb`` [-], 8..2000; default: steps of at most
-        :data:`MAX_STEP_DEG`.  With a controller the steps are sub-steps of its sample time
-        ``dt`` (at most ``MAX_STEP_DEG`` each; ``n_steps`` is ignored).
+        RK4 steps per period ``2 pi / Nb`` [-], 8..2000 and at least the default; default:
+        steps of at most :func:`stable_step_deg` (1 deg, less for a model with fast modes: 116
+        steps for the default four-blade fuselage, 127 for five blades).  With a controller the
+        steps are sub-steps of its sample time ``dt`` (as short; ``n_steps`` is ignored).
     full_revolution : bool
         Also integrate ``Phi(2 pi)`` (a check of the relabelling; without a controller only).
     controller : object, optional
@@ -299,8 +302,15 @@ def floquet_analysis(case, solution, state_space=None, n_steps: int | None = Non
                              f"2 pi / (Nb Omega) into at least 4 samples")
         n_sub = int(np.ceil(dt_deg / max_step_deg - 1e-9))
         n_steps = n_samples * n_sub
-    elif n_steps is None:
-        n_steps = int(np.ceil(360.0 / nb / max_step_deg - 1e-9))
+    else:
+        # fewest steps per period that keep the RK4 transition stable on this fuselage model
+        n_min = max(8, int(np.ceil(360.0 / nb / max_step_deg - 1e-9)))
+        if n_steps is None:
+            n_steps = n_min
+        elif isinstance(n_steps, int) and 8 <= n_steps < n_min:
+            raise ValueError(f"n_steps = {n_steps!r} is outside the valid range {n_min}..2000 "
+                             f"for this fuselage model: RK4 steps of at most "
+                             f"{max_step_deg:.3f} deg keep its fastest eigenvalue stable")
     if not (isinstance(n_steps, int) and 8 <= n_steps <= 2000):
         raise ValueError(f"n_steps = {n_steps!r} is outside the valid range 8..2000")
     sensors = tuple(controller.sensor_names) if controller is not None else ()

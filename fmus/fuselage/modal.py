@@ -2,8 +2,9 @@
 
 The eigenproblem ``K_r phi = omega^2 M_r phi`` of the constraint-reduced system (rigid platform
 links eliminated, about 940 DOF) is solved by sparse shift-invert Lanczos (``eigsh`` with a
-shift just below zero): 35 ms for 40 modes here, three times faster than dense ``eigh`` and
-much more accurate on the rigid-body modes (1e-5 Hz against dense LAPACK's 3e-3 Hz).
+shift just below zero): about 0.1 s for 48 modes here, 0.16 s for the default 12 x Nb/rev set
+(103 modes, two passes), faster than dense ``eigh`` and much more accurate on the rigid-body
+modes (1e-5 Hz against dense LAPACK's 3e-3 Hz).
 
 The basis of the reduced model is
 
@@ -118,7 +119,11 @@ def solve_free_free(
         w2, phi = w2[order], phi[:, order]
         if n_max is not None or w2[-1] > (2.0 * np.pi * f_max_hz) ** 2:
             break
-        k = min(n - 1, 2 * k)
+        # not enough: extrapolate the mode count to f_max (about proportional to frequency
+        # here), 15 % margin; one more pass instead of doubling k (eigsh's cost grows ~ k^2)
+        f_last = np.sqrt(max(w2[-1], 0.0)) / (2.0 * np.pi)
+        k_est = int(np.ceil(1.15 * k * f_max_hz / f_last)) if f_last > 0.0 else 2 * k
+        k = min(n - 1, max(k + 16, k_est))
     if n_max is None:
         keep = w2 <= (2.0 * np.pi * f_max_hz) ** 2
         w2, phi = w2[keep], phi[:, keep]

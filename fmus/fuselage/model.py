@@ -39,8 +39,15 @@ from .state_space import (
 )
 from .trim import balance_field, reference_trim_loads
 
-#: default cut-off of the elastic modes kept, in multiples of Nb/rev
-DEFAULT_CUTOFF_NBREV = 4.0
+#: default cut-off of the elastic modes kept, in multiples of Nb/rev.  The residual-flexibility
+#: vectors carry the quasi-static part of every mode above it; what they miss of a mode at
+#: ``f_j`` is its dynamic amplification, ``r^2 / (1 - r^2)`` with ``r = f_Nb / f_j``, i.e. under
+#: ``1 / (k^2 - 1)`` (0.7 % for k = 12) of that mode's static share at Nb/rev.  The controlled
+#: (vibration-cancelled) response needs this: at 4 x Nb/rev the IMP steady state of the nine cabin
+#: sensors changes by 2.6 % (four blades) / 4.9 % (five) when modes are added, at 12 x Nb/rev by
+#: under 0.04 % (docs/fuselage.md, "Reduced model").  A multiple of Nb/rev, not a mode count,
+#: because the error depends on the frequency ratio: 97 modes for four blades, 122 for five.
+DEFAULT_CUTOFF_NBREV = 12.0
 #: default mast bending stiffness: steel tube D 0.16 m, wall 12 mm [N m^2]
 DEFAULT_MAST_EI = 3.23e6
 
@@ -56,7 +63,8 @@ class FuselageOptions:
     Attributes
     ----------
     n_elastic_modes : int or None
-        Elastic modes kept; ``None``: all up to 4 x Nb/rev (covers 2 x Nb/rev with margin).
+        Elastic modes kept; ``None``: all up to ``DEFAULT_CUTOFF_NBREV`` = 12 x Nb/rev (97 for
+        the four-blade reference, 122 for five blades), plus the residual-flexibility vectors.
     modal_damping : float
         Modal damping ratio of the elastic modes [-], in (0, 1).
     Nb : int

@@ -78,7 +78,8 @@ def truncation_check(model) -> str:
     lines = ["| reduced model | elastic modes | residual vectors | max row error, station "
              "accelerations | worst row | max row error, all 68 outputs | worst |",
              "|---|---:|---:|---:|---|---:|---|"]
-    for n, sc in ((None, True), (None, False), (40, False), (16, True)):
+    # default (12 x Nb/rev), the former 4 x Nb/rev default (26 modes), a 2.35 x Nb/rev cut-off
+    for n, sc in ((None, True), (None, False), (26, True), (26, False), (16, True)):
         m = model if (n is None and sc) else build_reference_fuselage(
             FuselageOptions(n_elastic_modes=n, static_correction=sc))
         hr = m.build_state_space(suspended=False).frequency_response(w)

@@ -14,14 +14,26 @@ from reference.floquet import isolated_blade_floquet
 
 @pytest.fixture(scope="module")
 def floquet_03(case_03, baseline_03):
-    return floquet_analysis(case_03, baseline_03, n_steps=48, full_revolution=True)
+    return floquet_analysis(case_03, baseline_03)
 
 
-def test_relabelled_period_matches_full_revolution(floquet_03):
+@pytest.fixture(scope="module")
+def floquet_small():
+    """A 4 x Nb/rev fuselage (26 modes, 1-deg RK4 steps), with the full-revolution monodromy:
+    the relabelling check does not depend on the fuselage size and is 4x cheaper here."""
+    from reference import CoupledOptions, build_case
+
+    small = build_case(0.3, n_elastic_modes=26)
+    sol = solve_coupled(case=small, options=CoupledOptions(trim="fixed"))
+    return small, floquet_analysis(small, sol, full_revolution=True)
+
+
+def test_relabelled_period_matches_full_revolution(floquet_small):
     """Multipliers over 2 pi / Nb with the blade relabelling, raised to the Nb-th power, are
     the multipliers of the full-revolution monodromy integrated without the relabelling."""
-    lam4 = np.sort_complex(floquet_03.multipliers ** 4)
-    lam_full = np.sort_complex(np.linalg.eigvals(floquet_03.full_revolution))
+    _, fl = floquet_small
+    lam4 = np.sort_complex(fl.multipliers ** 4)
+    lam_full = np.sort_complex(np.linalg.eigvals(fl.full_revolution))
     np.testing.assert_allclose(np.sort(np.abs(lam4)), np.sort(np.abs(lam_full)), atol=1e-9)
 
 
@@ -56,9 +68,9 @@ def test_stiff_massive_airframe_reproduces_isolated_blade(case_03, baseline_03):
                          type("F", (), {"state_space": stiff})(), 0.0,
                          case_03.interface_mass)
     sol = solve_coupled(case=case)
-    fr = floquet_analysis(case, sol, state_space=stiff, n_steps=48)
+    fr = floquet_analysis(case, sol, state_space=stiff)
     iso = isolated_blade_floquet(case_03.model, case_03.isolated.flight,
-                                 case_03.isolated.periodic, n_steps=192)
+                                 case_03.isolated.periodic, n_steps=4 * fr.n_steps)  # same step
     coupled = np.log(fr.multipliers) / fr.period
     for s in iso[iso.imag >= 0]:
         d = np.abs(coupled.real - s.real) + np.abs(((coupled.imag - s.imag + 0.5) % 1.0) - 0.5)
@@ -67,20 +79,26 @@ def test_stiff_massive_airframe_reproduces_isolated_blade(case_03, baseline_03):
 
 def test_regressive_lag_mode_identified_and_converged(case_03, baseline_03, floquet_03):
     """The soft-in-plane regressive lag mode: cyclic, lag-dominated, near 1 - w_lag per rev,
-    damped; its decay rate converged in the RK4 step (48 vs 96 steps per period) to 0.5 %."""
+    damped; its decay rate converged in the RK4 step (default vs 1.5 x the steps per period)
+    to 0.5 %."""
     lag = floquet_03.regressive_lag()
     w_lag = case_03.model.modes.lag_frequencies[0]
     assert abs(lag.frequency_per_rev - (1.0 - w_lag)) < 0.1
     assert lag.blade_phase in (1, 3)
     assert lag.decay_rate_per_s > 0.0
-    fine = floquet_analysis(case_03, baseline_03, n_steps=96).regressive_lag()
+    fine = floquet_analysis(case_03, baseline_03,
+                            n_steps=int(1.5 * floquet_03.n_steps)).regressive_lag()
     assert abs(fine.decay_rate_per_s - lag.decay_rate_per_s) < 5e-3 * lag.decay_rate_per_s
     assert all(m.decay_rate_per_s > 0 for m in floquet_03.modes)
 
 
-def test_bad_steps(case_03, baseline_03):
+def test_bad_steps(case_03, baseline_03, floquet_03):
     with pytest.raises(ValueError, match="n_steps"):
         floquet_analysis(case_03, baseline_03, n_steps=3)
+    # fewer steps than the fuselage model's fastest eigenvalue allows: refused, not garbage
+    with pytest.raises(ValueError, match=f"n_steps = 48 is outside the valid range "
+                                         f"{floquet_03.n_steps}..2000"):
+        floquet_analysis(case_03, baseline_03, n_steps=48)
 
 
 def test_imp_loop_floquet_matches_coupled_plant_prediction(case_03, baseline_03,
@@ -110,19 +128,23 @@ def test_imp_loop_floquet_matches_coupled_plant_prediction(case_03, baseline_03,
         assert abs(growing[0] - predicted[0]) < 0.2 * abs(predicted[0])
 
 
-def test_floquet_step_follows_the_fuselage_model_fastest_mode(case_03, floquet_03):
-    """A fuselage model with many elastic modes (97: a 12 x Nb/rev cut-off) has eigenvalues
-    that would make the 1-deg RK4 transition unstable; the step shrinks to keep |lambda| h <=
-    1.5, the regressive lag mode is still found and agrees with the default model's."""
-    from reference import CoupledOptions, build_case
+def test_floquet_step_follows_the_fuselage_model_fastest_mode(case_03, floquet_03,
+                                                              floquet_small):
+    """The default fuselage model (12 x Nb/rev cut-off, 97 modes) has eigenvalues that would
+    make the 1-deg RK4 transition unstable; the step shrinks to keep |lambda| h <= 1.5.  A
+    4 x Nb/rev model (26 modes) keeps the 1-deg step; both give the same regressive lag mode
+    (its value does not depend on the fuselage truncation)."""
     from reference.floquet import MAX_OMEGA_STEP, stable_step_deg
 
-    big = build_case(0.3, n_elastic_modes=97)
-    step = stable_step_deg(big.fuselage.state_space, big.params.Omega)
-    fastest = np.max(np.abs(np.linalg.eigvals(big.fuselage.state_space.A)))
-    assert step < 1.0 and np.radians(step) / big.params.Omega * fastest <= MAX_OMEGA_STEP + 1e-12
-    assert stable_step_deg(case_03.fuselage.state_space, case_03.params.Omega) == 1.0
-    result = floquet_analysis(big, solve_coupled(case=big, options=CoupledOptions(trim="fixed")))
+    ss = case_03.fuselage.state_space
+    step = stable_step_deg(ss, case_03.params.Omega)
+    fastest = np.max(np.abs(np.linalg.eigvals(ss.A)))
+    assert step < 1.0
+    assert np.radians(step) / case_03.params.Omega * fastest <= MAX_OMEGA_STEP + 1e-12
+    assert floquet_03.n_steps == int(np.ceil(90.0 / step - 1e-9))
+    small, result = floquet_small
+    assert stable_step_deg(small.fuselage.state_space, small.params.Omega) == 1.0
+    assert result.n_steps == 90
     lag, lag_default = result.regressive_lag(), floquet_03.regressive_lag()
     assert lag.decay_rate_per_s == pytest.approx(lag_default.decay_rate_per_s, rel=1e-3)
     assert lag.frequency_hz == pytest.approx(lag_default.frequency_hz, rel=1e-4)

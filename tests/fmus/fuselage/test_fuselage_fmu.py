@@ -26,6 +26,7 @@ from fmus.fmi.hosts import libcosim_available, run_libcosim
 from fmus.fmi.runner import FmuInstance
 from fmus.fuselage import INPUTS, OUTPUTS, FuselageSimulator, build_reference_fuselage
 from fmus.fuselage import fmu_adapter as adapter
+from fmus.fuselage.model import DEFAULT_CUTOFF_NBREV
 from orchestrator.build.fuselage import fmu_specs
 
 G = 9.80665
@@ -133,15 +134,22 @@ def test_fuselage_fmu_validates_and_declares_the_contract(fmu: Path) -> None:
     assert any(n.endswith("fuselage/elements/beam.py") for n in names)
 
 
-def test_fuselage_fmu_provenance_records_the_model(fmu: Path, shipped_model) -> None:
+def test_fuselage_fmu_provenance_records_the_model(fmu: Path, shipped_model,
+                                                  core_model) -> None:
     assert verify_provenance(fmu) == []
     record = read_provenance(fmu)["inputs"]["default_model"]
     ss, key = shipped_model
     assert record["state_space_sha256"] == adapter.state_space_sha256(ss)
     assert key == adapter.model_key(record["parameters"])
     assert record["parameters"] == adapter.default_parameter_values()
-    assert record["n_states"] == ss.n_states == 90
-    assert (record["n_elastic_modes"], record["n_residual_vectors"]) == (26, 10)
+    # the model follows the core's default (12 x Nb/rev cut-off), not a constant
+    model = core_model  # built from the same (default) parameters, asserted above
+    n_el, n_res = model.basis.n_elastic, model.basis.n_residual
+    assert (record["n_elastic_modes"], record["n_residual_vectors"]) == (n_el, n_res)
+    assert record["n_states"] == ss.n_states == 2 * (6 + n_el + n_res) + 6
+    assert record["elastic_frequencies_hz"] == pytest.approx(model.frequencies_hz[6:].tolist())
+    nb_rev_hz = record["parameters"]["Nb"] * record["parameters"]["Omega"] / (2.0 * math.pi)
+    assert record["elastic_frequencies_hz"][-1] <= DEFAULT_CUTOFF_NBREV * nb_rev_hz
 
 
 # ----------------------------------------------------------------------------- defaults
@@ -162,8 +170,29 @@ def test_fuselage_fmu_stays_at_rest_on_its_defaults(fmu: Path, shipped_model) ->
     assert -5000.0 < result["act.f2"][-1] < -2000.0  # legs in tension under the thrust
 
 
+def sampled_response(model, omega: float, step: float, inputs: list[str], outputs: list[str],
+                     n_alias: int = 100) -> np.ndarray:
+    """Phasor of the step-end samples of a continuous model driven by the samples of
+    ``exp(i omega t)`` interpolated linearly over each step (first-order hold).
+
+    The interpolated signal has the lines ``omega + m omega_s`` (``omega_s = 2 pi / step``) with
+    weights ``sinc^2(Omega_m step / 2)``; sampled, each of them aliases onto ``omega``:
+    ``Y = sum_m sinc^2(Omega_m step / 2) H(i Omega_m)`` (a closed form independent of the
+    FMU's discretisation; the weights sum to 1, so a pure feed-through is exact).
+    """
+    total = 0.0
+    for m in range(-n_alias, n_alias + 1):
+        w_m = omega + m * 2.0 * math.pi / step
+        x = 0.5 * w_m * step
+        weight = (math.sin(x) / x) ** 2
+        h = model.frequency_response(abs(w_m), inputs, outputs)[:, 0]
+        total = total + weight * (h if w_m > 0 else np.conj(h))
+    return total
+
+
 def test_fuselage_fmu_excitation_matches_the_frequency_response(fmu: Path, core_model) -> None:
-    """1 kN 4/rev vertical hub force: steady state against C (iwI - A)^-1 B of the core."""
+    """1 kN 4/rev vertical hub force: steady state against C (iwI - A)^-1 B of the core, and
+    exactly against the sampled-data closed form of the linearly interpolated input."""
     amplitude, stop = 1000.0, 6.0  # slowest elastic decay: 2 % at 9.3 Hz, 0.86 s
     names = ["pilot.az", "midcabin.az", "rearcabin.az", "cg.az", "acttip1.az", "act.f1",
              "trans.Fz", "hub.az"]
@@ -173,14 +202,19 @@ def test_fuselage_fmu_excitation_matches_the_frequency_response(fmu: Path, core_
     t = result["time"]
     last = t > stop - 2.0 * math.pi / OMEGA + 1e-9
     H_fz = core_model.frequency_response(omega, ["hub.Fz"], names)[:, 0]
-    ratio = {}
+    S_fz = sampled_response(core_model, omega, H, ["hub.Fz"], names)
+    ratio, sampled = {}, {}
     for k, name in enumerate(names):
-        ratio[name] = abs(harmonic(t[last], result[name][last], omega)) / (abs(H_fz[k])
-                                                                             * amplitude)
-    # the excitation is interpolated linearly over each step (180 per revolution); the light
-    # hub's acceleration keeps a 3 % sampling error (docs/fmu_fuselage.md)
+        c = harmonic(t[last], result[name][last], omega)
+        ratio[name] = abs(c) / (abs(H_fz[k]) * amplitude)
+        sampled[name] = abs(c / (-1j * amplitude * S_fz[k]) - 1.0)  # sin: phasor -i
+    # the samples are the closed form's (phase included) to the decay of the start transient
+    assert max(sampled.values()) < 1e-3, sampled
+    # the excitation is interpolated linearly over each step (180 per revolution); against the
+    # continuous response the light hub's acceleration keeps a 5 % sampling error
+    # (docs/fmu_fuselage.md), the stations 0.2 %
     assert all(abs(r - 1.0) < 5e-3 for n, r in ratio.items() if n != "hub.az"), ratio
-    assert abs(ratio["hub.az"] - 1.0) < 0.04, ratio
+    assert abs(ratio["hub.az"] - 1.0) < 0.06, ratio
     g_levels = {n: abs(H_fz[k]) * amplitude / G for k, n in enumerate(names[:4])}
     assert all(0.005 < v < 1.0 for v in g_levels.values()), g_levels  # 0.01 - 0.2 g per kN
 

@@ -81,3 +81,20 @@ def test_explicit_mode_count(fus):
     assert f.basis.n_elastic == 8 and f.basis.n_residual == 0
     np.testing.assert_allclose(f.frequencies_hz[6:], fus.frequencies_hz[6:14], rtol=1e-7)
     assert f.state_space.n_states == 2 * (6 + 8) + 6
+
+
+def test_default_cutoff_keeps_every_mode_up_to_12_nb_rev(fus):
+    """The default basis keeps exactly the free-free modes up to DEFAULT_CUTOFF_NBREV x Nb/rev
+    (an independent count with a fixed number of modes: the next one lies above the cut-off),
+    whatever pass count the cut-off search needed."""
+    from fmus.fuselage.model import DEFAULT_CUTOFF_NBREV
+
+    assert DEFAULT_CUTOFF_NBREV == 12.0
+    f_cut = DEFAULT_CUTOFF_NBREV * fus.options.nb_rev_hz
+    n_el = fus.basis.n_elastic
+    K, M = fus.system.K_r.toarray(), fus.system.M_r.toarray()
+    w2, _ = solve_free_free(K, M, n_max=6 + n_el + 1)
+    f = np.sqrt(np.abs(w2[6:])) / (2.0 * np.pi)
+    assert f[n_el - 1] <= f_cut < f[n_el]
+    np.testing.assert_allclose(fus.frequencies_hz[6:], f[:n_el], rtol=1e-8)
+    assert fus.state_space.n_states == 2 * (6 + n_el + fus.basis.n_residual) + 6

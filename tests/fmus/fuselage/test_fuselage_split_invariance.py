@@ -4,7 +4,7 @@ A fuselage whose hub node carries an interface mass ``M_a`` and receives the hub
 ``F + M_a a_hub`` (what the Rotor's add-back does) is the same physical system for every
 ``M_a`` (mass and stiffness cancel exactly; the damping and the suspension are defined once on
 the airframe with the full rotor mass, fmus/fuselage/damping.py).  Only the modal truncation of
-each model's own basis (26 elastic modes + 10 residual vectors) can differ.
+each model's own basis (its elastic modes up to 12 x Nb/rev + 10 residual vectors) can differ.
 """
 
 from __future__ import annotations
