@@ -68,7 +68,8 @@ DEFAULT_ROTOR_MASS = float(np.trace(reference_interface_mass()[:3, :3]) / 3.0)
 #: (name, kind, unit, start, min, max, description) of the parameters that define the model
 MODEL_PARAMETERS: tuple[tuple[Any, ...], ...] = (
     ("n_elastic_modes", "integer", None, 0, 0, 200,
-     "elastic modes kept; 0: every mode up to 4 x Nb/rev (26 for the reference case)"),
+     "elastic modes kept; 0: every mode up to 12 x Nb/rev (97 for the reference case, "
+     "122 for five blades)"),
     ("modal_damping", "real", "1", _DEFAULTS.modal_damping, 1e-4, 0.99,
      "modal damping ratio of every elastic mode and residual vector"),
     ("Nb", "integer", None, _DEFAULTS.Nb, 2, 8,
@@ -242,6 +243,10 @@ def _output_rows() -> list[tuple[str, str, float, str]]:
             unit = "N" if quantity.startswith("F") else "N.m"
             text = (f"load {quantity} from platform to airframe (legs and struts), moments about "
                     "(0, 0, 0.542) m in B; total value")
+        elif quantity.startswith("v"):
+            station, axis = name.split(".")
+            unit, text = "m/s", (f"velocity {axis[1]} at station {station} (B frame), "
+                                 "perturbation about trim")
         else:
             station, axis = name.split(".")
             unit, text = "m/s2", (f"acceleration {axis[1]} at station {station} (B frame, gravity "

@@ -454,4 +454,11 @@ def _output_rows(af: AirframeModel, n_full: int, n_in: int):
         direct.append(td[j])
         kinds.append("d")
         pert.append(False)
+    for s in STATIONS:  # station velocities (STATION_VELOCITY_OUTPUTS)
+        node = af.stations[s]
+        for c in range(3):
+            rows.append(unit(6 * node + c))
+            direct.append(np.zeros(n_in))
+            kinds.append("v")
+            pert.append(True)
     return np.array(rows), np.array(direct), kinds, np.array(pert)

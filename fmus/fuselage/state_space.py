@@ -43,7 +43,13 @@ ACTUATOR_OUTPUTS: tuple[str, ...] = tuple(f"act.d{i}" for i in range(1, 5)) + tu
     f"act.f{i}" for i in range(1, 5)
 )
 TRANS_OUTPUTS: tuple[str, ...] = tuple(f"trans.{q}" for q in ("Fx", "Fy", "Fz", "Mx", "My", "Mz"))
-OUTPUTS: tuple[str, ...] = HUB_OUTPUTS + STATION_OUTPUTS + ACTUATOR_OUTPUTS + TRANS_OUTPUTS
+#: station velocities (after the contract's first 68 outputs, so their value references stay):
+#: continuous even when the inputs are held over a step, so the Nb/rev phasor of their samples
+#: times j omega is the continuous acceleration phasor, free of the held inputs' staircase
+STATION_VELOCITY_OUTPUTS: tuple[str, ...] = tuple(
+    f"{s}.v{a}" for s in STATIONS for a in ("x", "y", "z"))
+OUTPUTS: tuple[str, ...] = (HUB_OUTPUTS + STATION_OUTPUTS + ACTUATOR_OUTPUTS + TRANS_OUTPUTS
+                            + STATION_VELOCITY_OUTPUTS)
 
 
 class StateSpaceError(ValueError):

@@ -316,7 +316,8 @@ def _common_record(c: CommonParameters) -> dict[str, float]:
 def controller_spec(kind: str, *, regulated: str = "sensors",
                     sensors: Sequence[str] | None = None, model_name: str | None = None,
                     common: CommonParameters | None = None, R_relative: float | None = None,
-                    delay: int = 1, target: str = "sampled", work_dir: str | Path | None = None,
+                    delay: int = 1, target: str = "continuous",
+                    work_dir: str | Path | None = None,
                     fuselage_options: dict[str, Any] | None = None, design: str = "coupled",
                     mu: float = DESIGN_MU, coupled_trim: str = "fixed",
                     **design_options: Any) -> FmuSpec:
@@ -340,8 +341,13 @@ def controller_spec(kind: str, *, regulated: str = "sensors",
         ``"sensors"``, 0 for ``"leg_forces"``.
     delay : int
         Loop delay of the design [steps] (1: Jacobi master).
-    target : {"sampled", "continuous"}
-        What the design regulates (docs/controller.md section 8).
+    target : {"continuous", "sampled"}
+        What the design regulates (docs/controller.md section 8): ``"continuous"`` (default)
+        the Nb/rev fundamental of the continuous vibration (the sampled loop corrected by the
+        airframe model's aliasing of the held command), ``"sampled"`` the Nb/rev phasor of
+        the samples the controller reads.  The samples of a station with a large direct
+        feed-through from the held actuator force are not its vibration (cg x 0.26 g in the
+        samples, 0.018 g continuous at mu = 0.3 with a "sampled" IMP; docs/verify_imp.md).
     work_dir : path, optional
         Folder for the resource files (default: a new temporary folder).
     fuselage_options : dict, optional

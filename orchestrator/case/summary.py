@@ -19,6 +19,10 @@ G0 = 9.80665
 HUB_LOAD_KEYS: dict[str, str] = {"hub.Fx": "Fx_N", "hub.Fy": "Fy_N", "hub.Fz": "Fz_N",
                                  "hub.Mx": "Mx_Nm", "hub.My": "My_Nm", "hub.Mz": "Mz_Nm"}
 AXES = ("x", "y", "z")
+#: ``accel_basis`` of a phase block: continuous amplitudes (from the station velocities) or
+#: the Nb/rev DFT of the acceleration samples
+ACCEL_CONTINUOUS = "continuous (Nb Omega |velocity phasor|)"
+ACCEL_SAMPLES = "samples"
 
 
 def contract_load_name(load: str, columns: Mapping[str, np.ndarray]) -> str:
@@ -69,7 +73,14 @@ def phase_block(columns: Mapping[str, np.ndarray], nb: int, omega: float,
     -------
     dict
         ``hub_loads_nbrev`` [N, N m] (the contract hub loads, :func:`contract_load_name`),
-        ``accel_nbrev_g`` [g] per station and axis, ``actuators``
+        ``accel_nbrev_g`` [g] per station and axis: the continuous Nb/rev amplitude, from
+        the station velocities as ``Nb Omega |V|`` (velocities are continuous when the
+        inputs are held over a step, accelerations jump with the held actuator force and hub
+        loads, so the Nb/rev DFT of acceleration samples is not the vibration's amplitude:
+        docs/verify_imp.md), or of the acceleration samples when the Fuselage has no
+        velocity outputs (``accel_basis`` says which); ``accel_nbrev_samples_g`` the Nb/rev
+        amplitude of the acceleration samples (what a controller reading them sees),
+        ``actuators``
         (``force_N``, ``stroke_m``, ``power_W`` = F Nb Omega W as the paper defines it,
         ``power_mean_W`` = 1/2 Re(F conj(V)) with V = j Nb Omega W the stroke-rate phasor,
         ``power_total_W`` the sum of ``power_W``, ``power_mean_total_W``), ``tip`` (blade-1
@@ -79,9 +90,15 @@ def phase_block(columns: Mapping[str, np.ndarray], nb: int, omega: float,
         return complex(harmonic_phasors(columns[name], nb))
 
     hub = {key: abs(ph(contract_load_name(name, columns))) for name, key in HUB_LOAD_KEYS.items()}
-    accel = {st: {ax: abs(ph(f"{FUSELAGE}.{st}.a{ax}")) / G0 for ax in AXES}
-             for st in STATIONS}
     w = nb * omega
+    samples = {st: {ax: abs(ph(f"{FUSELAGE}.{st}.a{ax}")) / G0 for ax in AXES}
+               for st in STATIONS}
+    continuous = all(f"{FUSELAGE}.{st}.v{ax}" in columns for st in STATIONS for ax in AXES)
+    if continuous:  # j Nb Omega V: the continuous acceleration phasor
+        accel = {st: {ax: w * abs(ph(f"{FUSELAGE}.{st}.v{ax}")) / G0 for ax in AXES}
+                 for st in STATIONS}
+    else:  # a fuselage FMU without station velocities: the acceleration samples
+        accel = samples
     force, stroke, power, power_mean = [], [], [], []
     for i in range(1, N_ACTUATORS + 1):
         f = ph(f"{FUSELAGE}.act.u{i}")
@@ -98,6 +115,8 @@ def phase_block(columns: Mapping[str, np.ndarray], nb: int, omega: float,
     return {
         "hub_loads_nbrev": hub,
         "accel_nbrev_g": accel,
+        "accel_nbrev_samples_g": samples,
+        "accel_basis": ACCEL_CONTINUOUS if continuous else ACCEL_SAMPLES,
         "actuators": {"force_N": force, "stroke_m": stroke, "power_W": power,
                       "power_mean_W": power_mean, "power_total_W": float(sum(power)),
                       "power_mean_total_W": float(sum(power_mean))},

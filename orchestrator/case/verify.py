@@ -41,6 +41,7 @@ import numpy as np
 
 from .errors import CaseError
 from .prepare import CONTROLLERS
+from .summary import ACCEL_CONTINUOUS
 
 __all__ = [
     "CSV_COLUMNS",
@@ -335,12 +336,18 @@ def imp_control_spec(controller, sampling: SamplingModel, condition: str = "samp
     return ControlSpec("sensors", sensors=sensors, W=problem.W, R=R_eff, design_transfer=G_e)
 
 
-def sampled_amplitudes(solution, sampling: SamplingModel) -> dict[str, float]:
+def sampled_amplitudes(solution, sampling: SamplingModel,
+                       accelerations: str = "continuous") -> dict[str, float]:
     """``solution.amplitudes()`` with the co-simulation's sample semantics: the outputs of
     :attr:`SamplingModel.outputs` as ``|Y_c + Delta U_c / H|`` [g, m], the actuator forces as
     the command samples ``|U_c / H|`` [N], the hub loads (with :attr:`SamplingModel.hub_delta`)
     as ``|F_c + M_r Delta_hub U_c / H|`` [N, N m] (the aliasing of the blades' own loads is
-    not modelled)."""
+    not modelled).  ``accelerations="continuous"`` (the co-simulation's summaries since the
+    Fuselage outputs station velocities: ``accel_basis``) keeps the harmonic balance's
+    continuous station accelerations; ``"samples"`` treats them like the other outputs."""
+    if accelerations not in ("continuous", "samples"):
+        raise CaseError(f"accelerations = {accelerations!r} is outside the valid set "
+                        "continuous, samples")
     amps = solution.amplitudes()
     u_s = np.asarray(solution.actuator_phasors) / sampling.hold
     if sampling.hub_delta is not None:
@@ -352,7 +359,8 @@ def sampled_amplitudes(solution, sampling: SamplingModel) -> dict[str, float]:
     for name, y in zip(sampling.outputs, ys, strict=True):
         head, _, tail = name.rpartition(".")
         if tail.startswith("a") and len(tail) == 2:
-            amps[f"accel_nbrev_g.{head}.{tail[1]}"] = float(abs(y)) / 9.80665
+            if accelerations == "samples":
+                amps[f"accel_nbrev_g.{head}.{tail[1]}"] = float(abs(y)) / 9.80665
         else:
             amps[f"actuators.stroke_m.{tail[1:]}"] = float(abs(y))
     for i, u in enumerate(u_s, start=1):
@@ -361,7 +369,7 @@ def sampled_amplitudes(solution, sampling: SamplingModel) -> dict[str, float]:
 
 
 def solve_reference(mu: float, controller, n_blades: int = 4, floquet: bool = True,
-                    condition: str = "sampled") -> HbResult:
+                    condition: str = "sampled", accelerations: str = "continuous") -> HbResult:
     """Harmonic balance and Floquet analysis of one advance ratio, baseline and controlled.
 
     Parameters
@@ -380,6 +388,9 @@ def solve_reference(mu: float, controller, n_blades: int = 4, floquet: bool = Tr
         IMP condition of the controlled solve and semantics of its amplitudes
         (:func:`imp_control_spec`; ``"sampled"``: the co-simulation's, compared like for like
         through :func:`sampled_amplitudes`).
+    accelerations : {"continuous", "samples"}
+        Semantics of the co-simulation's station accelerations (its summary's
+        ``accel_basis``), passed to :func:`sampled_amplitudes`.
     """
     from reference import CoupledOptions, build_case, floquet_analysis, solve_coupled
 
@@ -406,7 +417,7 @@ def solve_reference(mu: float, controller, n_blades: int = 4, floquet: bool = Tr
         t0 = time.perf_counter()
         results["controlled"] = floquet_analysis(case, ctrl, controller=controller)
         seconds["floquet_controlled"] = time.perf_counter() - t0
-    controlled = (sampled_amplitudes(ctrl, sampling) if condition == "sampled"
+    controlled = (sampled_amplitudes(ctrl, sampling, accelerations) if condition == "sampled"
                   else ctrl.amplitudes())
     return HbResult({"baseline": base.amplitudes(), "controlled": controlled}, results, seconds)
 
@@ -673,6 +684,7 @@ def run_verify(system: str | Path, out: str | Path, mus: Sequence[float],
     from .sweep import run_sweep, sweep_cases
 
     say = log or (lambda *a, **k: None)
+    bases: dict[float, str] = {}  # mu -> the co-simulation's acceleration semantics
     system = Path(system)
     if not system.is_file():
         raise CaseError(f"system file '{system}' does not exist (run `acsr build` first)")
@@ -688,7 +700,8 @@ def run_verify(system: str | Path, out: str | Path, mus: Sequence[float],
         ctrl = ctrl.for_step(_communication_step(options, ctrl.common.Omega))
 
         def reference(mu: float) -> HbResult:
-            return solve_reference(mu, ctrl, n_blades=nb)
+            return solve_reference(mu, ctrl, n_blades=nb, accelerations=bases.get(mu,
+                                                                                   "samples"))
 
     _check_reused_cases(out / "cases", sweep_cases(list(mus), [controller]), options)
     say(f"co-simulation: {len(mus)} case(s) into {out / 'cases'} ({jobs} job(s))")
@@ -705,6 +718,8 @@ def run_verify(system: str | Path, out: str | Path, mus: Sequence[float],
                          f"{out / 'cases' / (case.name + '.failed.txt')}); not compared")
             continue
         summary = json.loads(summary_path.read_text())
+        basis = summary.get("controlled", summary.get("baseline", {})).get("accel_basis")
+        bases[case.mu] = "continuous" if basis == ACCEL_CONTINUOUS else "samples"
         if not summary.get("converged", True):
             notes.append(f"mu = {case.mu:g}: the co-simulation did NOT reach the periodic "
                          "steady state (summary.json converged = false)")
@@ -726,9 +741,11 @@ def run_verify(system: str | Path, out: str | Path, mus: Sequence[float],
     notes.append("controlled phase: the harmonic balance imposes the IMP's own steady-state "
                  "condition on the samples it reads and writes (held command, one step of "
                  "delay, outputs sampled at the communication points: imp_control_spec "
-                 "'sampled'), and its station accelerations, strokes, actuator forces and hub "
-                 "loads (interface-mass term) are compared as samples (sampled_amplitudes); "
-                 "the continuous-time values differ (docs/verify_imp.md)")
+                 "'sampled'); its strokes, actuator forces and hub loads (interface-mass "
+                 "term) are compared as samples (sampled_amplitudes), the station "
+                 "accelerations as continuous amplitudes on both sides (the co-simulation's "
+                 "from the station velocities) unless a case reports samples "
+                 "(docs/verify_imp.md)")
     step = options.step if options is not None else None
     notes.append("co-simulation step: " + (f"{step:g} s" if step else "default 2 deg") +
                  "; at the default step the co-simulation is first order in the step and known "

@@ -77,11 +77,19 @@ def test_orchestrator_case_run_end_to_end(dist, tmp_path):
     assert data.shape[0] == 6 * 180
     last = data[-180:]
     assert np.all(last[:, 1] == 1.0)
+    # accelerations: continuous amplitudes Nb Omega |V| from the station velocities, and the
+    # DFT of the acceleration samples beside them (they differ with the held command)
+    block = summary["controlled"]
+    assert block["accel_basis"].startswith("continuous")
     for st, ax in (("pilot", "z"), ("rearcabin", "y"), ("acttip2", "x")):
         x = last[:, header.index(f"Fuselage.{st}.a{ax} [m/s2]")]
         spectrum = np.fft.rfft(x) / len(x) * 2
-        assert summary["controlled"]["accel_nbrev_g"][st][ax] == pytest.approx(
+        assert block["accel_nbrev_samples_g"][st][ax] == pytest.approx(
             abs(spectrum[4]) / G0, rel=1e-9)
+        v = last[:, header.index(f"Fuselage.{st}.v{ax} [m/s]")]
+        velocity = np.fft.rfft(v) / len(v) * 2
+        assert block["accel_nbrev_g"][st][ax] == pytest.approx(
+            4 * 44.4 * abs(velocity[4]) / G0, rel=1e-6)
     # the Fuselage's bound trim loads are the Rotor FMU's own outputs of this run
     fz = data[0, header.index("Rotor.trim.F0z [N]")]
     with zipfile.ZipFile(out / "case.ssp") as archive:

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from orchestrator.case.description import STATIONS
+from orchestrator.case.errors import CaseError
 from orchestrator.case.summary import phase_block
 from orchestrator.case.verify import (
     CSV_COLUMNS,
@@ -374,10 +375,18 @@ def test_verify_sampled_amplitudes_use_the_sample_semantics():
 
     hold = 0.99 - 0.1j
     delta = np.array([[1e-4, 0, 0, 0], [0, 0, 2e-8j, 0]], dtype=complex)
-    amps = sampled_amplitudes(Stand(), SamplingModel(("cg.ax", "act.d3"), delta, hold))
+    amps = sampled_amplitudes(Stand(), SamplingModel(("cg.ax", "act.d3"), delta, hold),
+                              accelerations="samples")
     u_s = Stand.actuator_phasors / hold
     assert amps["accel_nbrev_g.cg.x"] == pytest.approx(abs(0.5 + 0.5j + 1e-4 * u_s[0]) /
                                                        9.80665, rel=1e-12)
+    # continuous accelerations (the co-simulation's since the Fuselage outputs velocities)
+    # keep the harmonic balance's own amplitude; the strokes still take the sample semantics
+    cont = sampled_amplitudes(Stand(), SamplingModel(("cg.ax", "act.d3"), delta, hold))
+    assert cont["accel_nbrev_g.cg.x"] == -1.0
+    assert cont["actuators.stroke_m.3"] == amps["actuators.stroke_m.3"]
+    with pytest.raises(CaseError, match="accelerations = 'both' is outside the valid set"):
+        sampled_amplitudes(Stand(), SamplingModel(("cg.ax", "act.d3"), delta, hold), "both")
     assert amps["actuators.stroke_m.3"] == pytest.approx(abs(1e-4 + 2e-8j * u_s[2]), rel=1e-12)
     assert [amps[f"actuators.force_N.{i}"] for i in range(1, 5)] == pytest.approx(np.abs(u_s))
     assert amps["hub_loads_nbrev.Fz_N"] == 7.0

@@ -86,7 +86,9 @@ def plant(coupled):
 @pytest.fixture(scope="module")
 def dist_rigid(tmp_path_factory):
     out = tmp_path_factory.mktemp("controller_fmus_rigid")
-    build_all(fmu_specs(design="rigid", work_dir=tmp_path_factory.mktemp("rigid_work")), out)
+    # target "sampled": the loop test below checks the optimum of the sampled loop
+    build_all(fmu_specs(design="rigid", target="sampled",
+                        work_dir=tmp_path_factory.mktemp("rigid_work")), out)
     return out
 
 
@@ -95,15 +97,19 @@ def plant_rigid():
     return design_plant()
 
 
-def _core(design, kind, sensors=DEFAULT_SENSORS, regulated="sensors", dt=DT, **options):
+def _core(design, kind, sensors=DEFAULT_SENSORS, regulated="sensors", dt=DT,
+          target="continuous", **options):
     """Independent core design: ``design`` is a ``CoupledDesign`` (plant and G_c rows of
-    ``sensors``) or a rigid-mass ``DesignPlant``."""
+    ``sensors``) or a rigid-mass ``DesignPlant``; ``target`` that of ``controller_spec``'s
+    default."""
     common = CommonParameters(dt=dt, force_limit=DEFAULT_FORCE_LIMIT)
     if hasattr(design, "transfer"):
         pr = regulation_problem(design.plant, regulated=regulated, sensors=sensors,
-                                common=common, design_transfer=design.matrix(sensors))
+                                common=common, design_transfer=design.matrix(sensors),
+                                target=target)
     else:
-        pr = regulation_problem(design, regulated=regulated, sensors=sensors, common=common)
+        pr = regulation_problem(design, regulated=regulated, sensors=sensors, common=common,
+                                target=target)
     ctrl = DESIGNS[kind](pr, **options)
     ctrl.enabled = True
     return ctrl
@@ -304,7 +310,7 @@ def test_controller_fmu_closes_the_loop_on_the_fuselage(dist_rigid, plant_rigid,
     revs_before, revs_after = 5, 45
     n = STEPS_PER_REV * (revs_before + revs_after)
     dp = DisturbedPlant(plant_rigid, DISTURBANCE, 4 * OMEGA, DT, outputs=DEFAULT_SENSORS)
-    core = _core(plant_rigid, kind)
+    core = _core(plant_rigid, kind, target="sampled")
     ref = simulate(dp, core, n, sensors=DEFAULT_SENSORS, engage_step=STEPS_PER_REV * revs_before,
                    Omega=OMEGA)
     with FmuInstance(_fmu(dist_rigid, kind)) as inst:
@@ -400,7 +406,7 @@ def test_controller_fmus_side_by_side_in_one_process(dist):
 @pytest.mark.parametrize(("parameters", "message"), [
     ({"Nb": 9}, "Nb = 9 is outside the valid range 2..8"),
     ({"time_constant_revs": 0.0}, "time_constant_revs = 0.0 is outside the valid range"),
-    ({"omega_d": 5000.0}, "omega*dt = 3.931 rad is outside the valid range (0, pi)"),
+    ({"omega_d": 5000.0}, "but omega_d = 5000 rad/s"),
 ])
 def test_controller_fmu_bad_parameter_fails_with_message_in_fmpy(dist, parameters, message):
     with FmuInstance(_fmu(dist, "Imp"), parameters=parameters) as inst:

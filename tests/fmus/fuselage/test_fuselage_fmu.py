@@ -107,7 +107,7 @@ def test_fuselage_fmu_validates_and_declares_the_contract(fmu: Path) -> None:
         assert v.description, v.name
     assert by_causality["input"] == list(INPUTS)
     assert by_causality["output"] == list(OUTPUTS)
-    assert len(OUTPUTS) == 18 + 36 + 8 + 6
+    assert len(OUTPUTS) == 18 + 36 + 8 + 6 + 36
     by_name = {v.name: v for v in md.modelVariables}
     units = {"hub.Fz": "N", "hub.Mx": "N.m", "act.u1": "N", "hub.x": "m", "hub.rx": "rad",
              "hub.alz": "rad/s2", "pilot.az": "m/s2", "act.d3": "m", "act.f2": "N",

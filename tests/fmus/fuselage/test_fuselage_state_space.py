@@ -180,9 +180,26 @@ def test_output_and_input_names_follow_contract(fus):
     assert ss.outputs[:18] == tuple(
         f"hub.{q}" for q in ("x", "y", "z", "rx", "ry", "rz", "vx", "vy", "vz", "wx", "wy",
                              "wz", "ax", "ay", "az", "alx", "aly", "alz"))
-    assert len(ss.outputs) == 18 + 36 + 8 + 6
+    assert len(ss.outputs) == 18 + 36 + 8 + 6 + 36
     with pytest.raises(ValueError, match="unknown"):
         ss.index(["hub.q"])
+
+
+def test_station_velocities_are_the_integrals_of_the_accelerations(fus):
+    """At any frequency the station acceleration response is j omega times the velocity
+    response (from every input; 4/rev and an airframe-mode frequency), and a held input
+    step leaves the velocity continuous while the acceleration jumps (direct feed-through)."""
+    ss = fus.state_space
+    acc = [f"{s}.a{a}" for s in STATIONS for a in "xyz"]
+    vel = [f"{s}.v{a}" for s in STATIONS for a in "xyz"]
+    for f_hz in (4 * 44.4 / (2 * np.pi), 9.33):
+        w = 2 * np.pi * f_hz
+        Ha = ss.frequency_response(w, list(ss.inputs), acc)
+        Hv = ss.frequency_response(w, list(ss.inputs), vel)
+        assert np.max(np.abs(Ha - 1j * w * Hv)) <= 1e-9 * np.max(np.abs(Ha))
+    iv, ia = ss.index(vel), ss.index(acc)
+    assert np.all(ss.D[iv] == 0.0)
+    assert np.max(np.abs(ss.D[ia])) > 0.0
 
 
 @pytest.mark.parametrize("options", [{"Nb": 5}, {"actuator_axes": "inclined"}],
