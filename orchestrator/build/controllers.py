@@ -528,7 +528,9 @@ def variant_specs(work_dir: str | Path | None = None, *, blades: Sequence[int] =
       the control weight ``R = R_relative trace(G^H W G)/4 I`` with ``R_relative = 1e-3``
       (:data:`fmus.controller.regulation.DEFAULT_RELATIVE_R`, the default of the nine-channel
       designs) makes it unique (close to the least-force exact solution).  Recorded in the
-      FMU's ``controller.json`` (``R_relative``, ``sensors``) and provenance.
+      FMU's ``controller.json`` (``R_relative``, ``sensors``, ``target``) and provenance.
+      Designed for target ``"sampled"`` (unless ``target`` is given): the mid-cabin design
+      for target ``"continuous"`` did not settle in the coupled co-simulation.
 
     Parameters
     ----------
@@ -553,10 +555,14 @@ def variant_specs(work_dir: str | Path | None = None, *, blades: Sequence[int] =
             specs.append(controller_spec(kind, common=common, work_dir=work,
                                          model_name=f"{_KIND_CLASS[kind]}_nb{int(nb)}",
                                          **kwargs))
+    # target "sampled" unless given: with target "continuous" the mid-cabin design did not
+    # settle in the coupled co-simulation (study of 2026-12-13: midcabin z rose to 0.86 g at
+    # mu = 0.3, the steady-state test failing at every mu), the rear-cabin one did
+    station_options = {"target": "sampled", **kwargs}
     for station in stations:
         specs.append(controller_spec("imp", sensors=station_sensors(station), work_dir=work,
                                      model_name=STATION_VARIANTS[station],
-                                     R_relative=DEFAULT_RELATIVE_R, **kwargs))
+                                     R_relative=DEFAULT_RELATIVE_R, **station_options))
     return specs
 
 

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .loader import Phase, Study, case_info, read_last_revolutions
+from .loader import Phase, ReportInputError, Study, case_info, read_last_revolutions
 
 
 @dataclass
@@ -72,12 +72,34 @@ def _phasors(phase: Phase, names: list[str], which: int,
     from orchestrator.case.harmonics import harmonic_phasors
 
     info = case_info(phase)
-    cols = [f"Fuselage.{n}" for n in names]
+    # station accelerations as continuous phasors j Nb Omega V from the station velocities
+    # (what the summaries report and the controllers regulate), when the CSV has them
+    accel = [len(n.split(".")[-1]) == 2 and n.split(".")[-1][0] == "a" and not
+             n.startswith(("hub.", "act.")) for n in names]
+    velocity = [f"Fuselage.{n[:-2]}v{n[-1]}" if a else f"Fuselage.{n}"
+                for n, a in zip(names, accel, strict=True)]
+    scale = [1.0 + 0j] * len(names)
+    cols = velocity
+    try:
+        revs = _last_revolutions(phase, fallback, which, cols, info)
+        omega = 2.0 * np.pi / (info["steps_per_rev"] * info["step_s"]) if info["step_s"] else 0.0
+        scale = [1j * info["Nb"] * omega if a else 1.0 for a in accel]
+        if any(accel) and not omega:
+            raise ReportInputError("no step in the case summary")
+    except ReportInputError:  # an older CSV without velocities: the acceleration samples
+        cols = [f"Fuselage.{n}" for n in names]
+        scale = [1.0 + 0j] * len(names)
+        revs = _last_revolutions(phase, fallback, which, cols, info)
+    return np.array([k * complex(harmonic_phasors(revs[c], info["Nb"]))
+                     for c, k in zip(cols, scale, strict=True)])
+
+
+def _last_revolutions(phase: Phase, fallback: Phase | None, which: int, cols: list[str],
+                      info: dict) -> dict[str, np.ndarray]:
     revs = read_last_revolutions(phase.timeseries, cols, info["steps_per_rev"])
     if which not in revs and fallback is not None:
         revs = read_last_revolutions(fallback.timeseries, cols, info["steps_per_rev"])
-    rev = revs[which]
-    return np.array([complex(harmonic_phasors(rev[c], info["Nb"])) for c in cols])
+    return revs[which]
 
 
 def _coupled_transfer(key: tuple[float, int]):

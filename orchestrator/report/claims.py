@@ -372,9 +372,9 @@ def _attribution_text(rows: list[Attribution] | None) -> str:
             f"mu {a.design_mu:g}, {a.design_mismatch:.1%} off the harmonic-balance plant at "
             f"this mu) predicts {mismatch:+.0f} N (IMP {a.predicted_imp_N:.0f} N, ACSR "
             f"{a.predicted_acsr_N:.0f} N; exact model: both {a.exact_N:.0f} N); the rest, "
-            f"{measured - mismatch:+.0f} N, comes from what the co-simulation regulates and "
-            f"reports: the samples of a response to a held, one-step-late command, whereas G is "
-            f"the continuous transfer (measured change of the regulated channels vs G u: "
-            f"{a.transfer_check:.0%} apart; docs/verify_imp.md: the two agree once both use the "
-            "sampled semantics), and from unconverged phases")
+            f"{measured - mismatch:+.0f} N, is the co-simulation's own: its step error "
+            f"(first order, docs/running.md), the held one-step-late command the controllers "
+            f"correct with the airframe model's aliasing, and unconverged phases (measured "
+            f"change of the regulated channels against the harmonic-balance G u: "
+            f"{a.transfer_check:.1%} apart)")
     return "; ".join(parts)

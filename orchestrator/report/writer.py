@@ -85,7 +85,9 @@ def _claims_table(rows: list[Claim]) -> list[str]:
 
 
 def study_wall_time(study: Study) -> tuple[float, float]:
-    """(sum of the cases' wall times [s], wall time of the sweeps from their sweep.json [s])."""
+    """(sum of the cases' wall times [s], wall time of the sweeps from their sweep.json [s]:
+    each folder keeps the record of the last ``acsr sweep`` run into it, so a folder filled by
+    several sweeps (``acsr study``: one per blade count) counts only the last)."""
     cases = {}
     for p in [*study.baselines.values(), *study.controlled.values()]:
         branch = p.summary.get("branch") or {}
@@ -118,7 +120,8 @@ def markdown(study: Study, figures: dict[str, Path], claims: dict[int, list[Clai
         "",
         f"Sources: {', '.join(f'`{s}`' for s in study.sources)}; {n_cases} case summaries; "
         f"sum of the case wall times {case_total / 60:.1f} min"
-        + (f", sweep wall time {sweep_total / 60:.1f} min" if sweep_total else "") + ".",
+        + (f", wall time of the last sweep run into the folder(s) {sweep_total / 60:.1f} min"
+           if sweep_total else "") + ".",
         "",
     ]
     unconv = study.unconverged()
