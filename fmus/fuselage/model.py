@@ -400,13 +400,16 @@ def _output_rows(af: AirframeModel, n_full: int, n_in: int):
         direct.append(np.zeros(n_in))
         kinds.append("dva"[k // 6])
         pert.append(True)
-    for s in STATIONS:
-        node = af.stations[s]
-        for c in range(3):
-            rows.append(unit(6 * node + c))
-            direct.append(np.zeros(n_in))
-            kinds.append("a")
-            pert.append(True)
+    def station_rows(kind: str) -> None:
+        for s in STATIONS:
+            node = af.stations[s]
+            for c in range(3):
+                rows.append(unit(6 * node + c))
+                direct.append(np.zeros(n_in))
+                kinds.append(kind)
+                pert.append(True)
+
+    station_rows("a")  # STATION_OUTPUTS
     stroke = []
     for i, (lo, up) in enumerate(zip(af.leg_lower, af.leg_upper, strict=True)):
         r = np.zeros(n_full)
@@ -454,11 +457,5 @@ def _output_rows(af: AirframeModel, n_full: int, n_in: int):
         direct.append(td[j])
         kinds.append("d")
         pert.append(False)
-    for s in STATIONS:  # station velocities (STATION_VELOCITY_OUTPUTS)
-        node = af.stations[s]
-        for c in range(3):
-            rows.append(unit(6 * node + c))
-            direct.append(np.zeros(n_in))
-            kinds.append("v")
-            pert.append(True)
+    station_rows("v")  # STATION_VELOCITY_OUTPUTS
     return np.array(rows), np.array(direct), kinds, np.array(pert)
