@@ -201,7 +201,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                                          ("gauss-seidel", 1), ("iterative", 0)):
             noop = measure_noop_loop(system, args.step, algorithm, args.steps,
                                      extrapolation=extrapolation)
-            print(f"master {algorithm:12s} extrapolation {extrapolation}, no-op FMI calls: "
+            # the iterative scheme's first guess is MasterOptions.predictor (default: cubic
+            # when extrapolation is 0), not the held-input extrapolation
+            guess = ("predictor cubic" if algorithm == "iterative" and not extrapolation
+                     else f"extrapolation {extrapolation}")
+            print(f"master {algorithm:12s} {guess}, no-op FMI calls: "
                   f"{noop * 1e6:6.2f} us/step")
         cosim = libcosim_step_time(system, args.step, args.steps)
         if cosim is None:

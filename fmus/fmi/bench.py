@@ -48,6 +48,30 @@ def time_callable(function: Callable[[], Any], repeats: int, blocks: int = 9) ->
     return best * 1e6
 
 
+def _initialised_slave(fmu: str | Path, description: Any,
+                       parameters: dict[str, float] | None = None) -> Any:
+    """An ``FMU2Slave`` of ``fmu`` instantiated as "bench" and initialised (with
+    ``parameters`` set in initialisation mode); the caller terminates and frees it."""
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+
+    refs = {v.name: v.valueReference for v in description.modelVariables}
+    slave = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(fmu)),
+                      modelIdentifier=description.coSimulation.modelIdentifier,
+                      instanceName="bench")
+    slave.instantiate()
+    try:
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        if parameters:
+            slave.setReal([refs[n] for n in parameters], list(parameters.values()))
+        slave.exitInitializationMode()
+    except BaseException:
+        slave.freeInstance()
+        raise
+    return slave
+
+
 def time_fmu_step(
     fmu: str | Path,
     inputs: Mapping[str, float],
@@ -65,22 +89,13 @@ def time_fmu_step(
     arrays allocated once (what a master loop should do) instead of fmpy's list wrappers,
     which convert the lists at every call.
     """
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave, fmi2Real, fmi2ValueReference
+    from fmpy import read_model_description
+    from fmpy.fmi2 import fmi2Real, fmi2ValueReference
 
     description = read_model_description(str(fmu))
     refs = {v.name: v.valueReference for v in description.modelVariables}
-    unzipped = extract(str(fmu))
-    slave = FMU2Slave(guid=description.guid, unzipDirectory=unzipped,
-                      modelIdentifier=description.coSimulation.modelIdentifier,
-                      instanceName="bench")
-    slave.instantiate()
+    slave = _initialised_slave(fmu, description, parameters)
     try:
-        slave.setupExperiment(startTime=0.0)
-        slave.enterInitializationMode()
-        if parameters:
-            slave.setReal([refs[n] for n in parameters], list(parameters.values()))
-        slave.exitInitializationMode()
         in_refs = [refs[n] for n in inputs]
         in_values = list(inputs.values())
         out_refs = [refs[n] for n in outputs]
@@ -124,8 +139,8 @@ def time_fmu_state(fmu: str | Path, *, step_size: float | None = None, warmup_st
     """
     import ctypes
 
-    from fmpy import extract, read_model_description
-    from fmpy.fmi2 import FMU2Slave, fmi2FMUstate
+    from fmpy import read_model_description
+    from fmpy.fmi2 import fmi2FMUstate
 
     description = read_model_description(str(fmu))
     if not description.coSimulation.canGetAndSetFMUstate:
@@ -133,14 +148,8 @@ def time_fmu_state(fmu: str | Path, *, step_size: float | None = None, warmup_st
     if step_size is None:
         experiment = description.defaultExperiment
         step_size = float(experiment.stepSize) if experiment and experiment.stepSize else 1e-3
-    slave = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(fmu)),
-                      modelIdentifier=description.coSimulation.modelIdentifier,
-                      instanceName="bench")
-    slave.instantiate()
+    slave = _initialised_slave(fmu, description)
     try:
-        slave.setupExperiment(startTime=0.0)
-        slave.enterInitializationMode()
-        slave.exitInitializationMode()
         for k in range(warmup_steps):
             slave.doStep(k * step_size, step_size)
         time_now = warmup_steps * step_size

@@ -366,7 +366,8 @@ class FuselageAdapter(AcsrSlave):
             return sim
         for dt, cached in self._simulators.items():
             if abs(dt - step_size) <= STEP_TOLERANCE * dt:
-                self._simulators[step_size] = cached
+                if len(self._simulators) < DISCRETISATION_CACHE_SIZE:
+                    self._simulators[step_size] = cached  # an alias; the cache stays bounded
                 return cached
         if len(self._simulators) >= DISCRETISATION_CACHE_SIZE:
             self._simulators.pop(next(iter(self._simulators)))
