@@ -206,16 +206,24 @@ def make_accelerator(name: str, omega0: float = 0.5,
 
 
 @njit(cache=True)
+def _implied_input(y: np.ndarray, src: np.ndarray, factor: np.ndarray, offset: np.ndarray,
+                   start: np.ndarray, midpoint: bool, k: int) -> float:
+    """The input of row ``k`` implied by the outputs ``y`` (midpoint hold: its mean with the
+    step-start value ``start[k]``)."""
+    value = y[src[k]] * factor[k] + offset[k]
+    if midpoint:
+        value = 0.5 * (value + start[k])
+    return value
+
+
+@njit(cache=True)
 def gather_rows(y: np.ndarray, src: np.ndarray, factor: np.ndarray, offset: np.ndarray,
                 rows: np.ndarray, start: np.ndarray, midpoint: bool, u: np.ndarray) -> None:
     """``u[k] = y[src[k]] * factor[k] + offset[k]`` for every ``k`` in ``rows`` (midpoint
     hold: the mean of that and ``start[k]``)."""
     for j in range(rows.shape[0]):
         k = rows[j]
-        value = y[src[k]] * factor[k] + offset[k]
-        if midpoint:
-            value = 0.5 * (value + start[k])
-        u[k] = value
+        u[k] = _implied_input(y, src, factor, offset, start, midpoint, k)
 
 
 @njit(cache=True)
@@ -259,9 +267,7 @@ def interface_defect(y: np.ndarray, src: np.ndarray, factor: np.ndarray, offset:
     invalid = False
     for i in range(rows.shape[0]):
         k = rows[i]
-        value = y[src[k]] * factor[k] + offset[k]
-        if midpoint:
-            value = 0.5 * (value + start[k])
+        value = _implied_input(y, src, factor, offset, start, midpoint, k)
         implied[i] = value
         magnitude = abs(value)
         if magnitude > scale[i]:

@@ -196,6 +196,14 @@ class FlatState:
         self.core_scalars: tuple = ()
 
 
+def _copy_into(saved: np.ndarray | None, live: np.ndarray) -> np.ndarray:
+    """``live`` copied into the pooled buffer ``saved`` when it fits, else a new copy."""
+    if saved is None or saved.shape != live.shape:
+        return live.copy()
+    saved[...] = live
+    return saved
+
+
 #: sys.getrefcount of a pooled state nobody else holds, seen in `for s in pool:` (the list,
 #: the loop variable, getrefcount's argument)
 _FREE_REFCOUNT = 3
@@ -445,12 +453,7 @@ class FlatStateMixin(DeepCopyStateMixin):
         if len(attributes) != layout.n_attributes or not layout.intact(attributes):
             layout = self._refresh_layout()  # attributes added or packed arrays rebound
         state = self._acquire_state()
-        live = layout.vector
-        saved = state.vector
-        if saved is None or saved.shape != live.shape:
-            state.vector = live.copy()
-        else:
-            saved[...] = live
+        state.vector = _copy_into(state.vector, layout.vector)
         state.layout = layout.key
         state.attrs = layout.save(attributes)
         state.extra = (copy_state({name: attributes[name] for name in layout.extra_names},
@@ -460,12 +463,7 @@ class FlatStateMixin(DeepCopyStateMixin):
             state.core_vector = None
             state.core_scalars = ()
         else:
-            live = core.state_vector
-            saved = state.core_vector
-            if saved is None or saved.shape != live.shape:
-                state.core_vector = live.copy()
-            else:
-                saved[...] = live
+            state.core_vector = _copy_into(state.core_vector, core.state_vector)
             state.core_scalars = core.state_scalars()
         return state
 

@@ -62,6 +62,7 @@ from .runner import (
     recorded_run,
     report_phases,
     rotor_interface_values,
+    start_baseline,
     system_for_blades,
     trim_block,
 )
@@ -206,18 +207,12 @@ def run_branched_case(system_path: str | Path, out: str | Path, controllers: Seq
             ready[label] = (resolved, _branch_system(base_ssp, out / label, resolved, nb))
         except BRANCH_ERRORS as exc:
             failed[label] = exc
-    monitored_names, groups = monitored_channels()
+    monitored_names = monitored_channels()[0]
     names: list[str] = []
     results: dict[str, dict] = {}
     opened = []
     with Master(base_ssp, setup.master_options, log=lambda m: say(m)) as master:
-        t_init = time.perf_counter()
-        master.initialize()
-        init_s = time.perf_counter() - t_init
-        index = {n: k for k, n in enumerate(master.out_names + master.in_names)}
-        monitored = [index[n] for n in monitored_names]
-        baseline = _Phase("baseline", groups, options)
-        _run_phase(master, baseline, rev_time, nb, monitored, names, options)
+        baseline, _, groups, init_s = start_baseline(master, options, rev_time, nb, names)
         units = master.out_units + master.in_units
         base_stats = _phase_stats(baseline, rev_time)
         base_summary = _summary(options, setup, "none", None, [baseline], {"baseline": base_stats},

@@ -36,3 +36,16 @@ def harmonic_phasors(samples: np.ndarray, harmonic: int) -> np.ndarray:
                          f"for {n} samples per revolution")
     kernel = np.exp(-2j * np.pi * harmonic * np.arange(n) / n) * (2.0 / n)
     return kernel @ x
+
+
+def continuous_acceleration_phasors(velocity_samples: np.ndarray, harmonic: int,
+                                    omega: float) -> np.ndarray:
+    """Phasors of the continuous acceleration at ``harmonic`` per revolution from velocity
+    samples: ``j harmonic omega V`` [the velocities' unit per s].
+
+    A velocity stays continuous when a held input jumps at a communication point (its slope
+    jumps), so the phasor of its samples is the continuous signal's; an acceleration sample
+    carries the jump.  Same array conventions as :func:`harmonic_phasors`; ``omega`` is the
+    rotor speed [rad/s].
+    """
+    return 1j * harmonic * omega * harmonic_phasors(velocity_samples, harmonic)

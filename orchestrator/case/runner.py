@@ -188,6 +188,25 @@ def _run_phase(master: Master, phase: _Phase, rev_time: float, nb: int,
         phase.wall_s = time.perf_counter() - start
 
 
+def start_baseline(master: Master, options: CaseOptions, rev_time: float, nb: int,
+                   names: list[str]) -> tuple[_Phase, list[int], list[int], float]:
+    """Initialise ``master`` and run the baseline phase to its steady state.
+
+    Returns the phase, the indices of the monitored channels in the master's records, their
+    groups (:func:`.summary.monitored_channels`) and the initialisation wall time [s];
+    ``names`` receives the record's column names.
+    """
+    monitored_names, groups = monitored_channels()
+    t_init = time.perf_counter()
+    master.initialize()
+    init_s = time.perf_counter() - t_init
+    index = {n: k for k, n in enumerate(master.out_names + master.in_names)}
+    monitored = [index[n] for n in monitored_names]
+    baseline = _Phase("baseline", groups, options)
+    _run_phase(master, baseline, rev_time, nb, monitored, names, options)
+    return baseline, monitored, groups, init_s
+
+
 def _last_rev_columns(phase: _Phase, names: list[str]) -> dict[str, np.ndarray]:
     t, v = phase.revolutions[-1]
     cols = {n: v[:, k] for k, n in enumerate(phase.names or names)}
@@ -489,19 +508,12 @@ def run_case(system_path: str | Path, out: str | Path, options: CaseOptions | No
     disabled_nb = None
     if resolved.record is None:
         disabled_nb = disabled_controller_blades(case_ssp, nb)
-    monitored_names, groups = monitored_channels()
     names: list[str] = []
-    phases: list[_Phase] = []
     stats = {}
     with Master(case_ssp, setup.master_options, log=lambda m: say(m)) as master:
-        t_init = time.perf_counter()
-        master.initialize()
-        init_s = time.perf_counter() - t_init
-        index = {n: k for k, n in enumerate(master.out_names + master.in_names)}
-        monitored = [index[n] for n in monitored_names]
-        baseline = _Phase("baseline", groups, options)
-        phases.append(baseline)
-        _run_phase(master, baseline, rev_time, nb, monitored, names, options)
+        baseline, monitored, groups, init_s = start_baseline(master, options, rev_time, nb,
+                                                             names)
+        phases = [baseline]
         stats["baseline"] = _phase_stats(baseline, rev_time)
         if resolved.record is not None:
             snapshot = master.snapshot()

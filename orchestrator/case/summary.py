@@ -11,7 +11,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from .description import FUSELAGE, HUB_LOADS, N_ACTUATORS, ROTOR, STATIONS
-from .harmonics import harmonic_phasors
+from .harmonics import continuous_acceleration_phasors, harmonic_phasors
 
 #: Standard gravity [m/s^2] (reports give accelerations in g).
 G0 = 9.80665
@@ -95,8 +95,9 @@ def phase_block(columns: Mapping[str, np.ndarray], nb: int, omega: float,
                for st in STATIONS}
     continuous = all(f"{FUSELAGE}.{st}.v{ax}" in columns for st in STATIONS for ax in AXES)
     if continuous:  # j Nb Omega V: the continuous acceleration phasor
-        accel = {st: {ax: w * abs(ph(f"{FUSELAGE}.{st}.v{ax}")) / G0 for ax in AXES}
-                 for st in STATIONS}
+        accel = {st: {ax: abs(continuous_acceleration_phasors(
+            columns[f"{FUSELAGE}.{st}.v{ax}"], nb, omega)) / G0 for ax in AXES}
+            for st in STATIONS}
     else:  # a fuselage FMU without station velocities: the acceleration samples
         accel = samples
     force, stroke, power, power_mean = [], [], [], []

@@ -69,29 +69,27 @@ def _phasors(phase: Phase, names: list[str], which: int,
     """Nb/rev phasors of ``Fuselage.<names>`` over the last revolution of phase ``which`` of
     the case's CSV (or of ``fallback``'s CSV when the case's has no such phase: a branched
     controller's CSV holds its controlled phase only)."""
-    from orchestrator.case.harmonics import harmonic_phasors
+    from orchestrator.case.description import STATIONS
+    from orchestrator.case.harmonics import continuous_acceleration_phasors, harmonic_phasors
 
     info = case_info(phase)
+    nb = info["Nb"]
     # station accelerations as continuous phasors j Nb Omega V from the station velocities
     # (what the summaries report and the controllers regulate), when the CSV has them
-    accel = [len(n.split(".")[-1]) == 2 and n.split(".")[-1][0] == "a" and not
-             n.startswith(("hub.", "act.")) for n in names]
-    velocity = [f"Fuselage.{n[:-2]}v{n[-1]}" if a else f"Fuselage.{n}"
-                for n, a in zip(names, accel, strict=True)]
-    scale = [1.0 + 0j] * len(names)
-    cols = velocity
+    accel = [n.split(".")[0] in STATIONS and n.split(".")[-1] in ("ax", "ay", "az")
+             for n in names]
+    cols = [f"Fuselage.{n[:-2]}v{n[-1]}" if a else f"Fuselage.{n}"
+            for n, a in zip(names, accel, strict=True)]
     try:
         revs = _last_revolutions(phase, fallback, which, cols, info)
-        omega = 2.0 * np.pi / (info["steps_per_rev"] * info["step_s"]) if info["step_s"] else 0.0
-        scale = [1j * info["Nb"] * omega if a else 1.0 for a in accel]
-        if any(accel) and not omega:
-            raise ReportInputError("no step in the case summary")
     except ReportInputError:  # an older CSV without velocities: the acceleration samples
         cols = [f"Fuselage.{n}" for n in names]
-        scale = [1.0 + 0j] * len(names)
         revs = _last_revolutions(phase, fallback, which, cols, info)
-    return np.array([k * complex(harmonic_phasors(revs[c], info["Nb"]))
-                     for c, k in zip(cols, scale, strict=True)])
+        accel = [False] * len(names)
+    omega = 2.0 * np.pi / (info["steps_per_rev"] * info["step_s"]) if any(accel) else 0.0
+    return np.array([complex(continuous_acceleration_phasors(revs[c], nb, omega)) if a
+                     else complex(harmonic_phasors(revs[c], nb))
+                     for c, a in zip(cols, accel, strict=True)])
 
 
 def _last_revolutions(phase: Phase, fallback: Phase | None, which: int, cols: list[str],
