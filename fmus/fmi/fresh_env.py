@@ -73,7 +73,12 @@ finally:
     for _, slave, _, _ in slaves:
         slave.terminate()
         slave.freeInstance()
-print("REPORT" + json.dumps(report))
+print("REPORT" + json.dumps(report), flush=True)
+# pythonfmu 0.7's interpreter teardown in a Python host can abort the process after the work is
+# done ("corrupted double-linked list", once in five CI runs here): the report is complete, so
+# leave without the teardown (docs/fmi_tooling.md, "Process exit")
+import os
+os._exit(0)
 '''
 
 
