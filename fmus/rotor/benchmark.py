@@ -47,7 +47,8 @@ def _best(fn, repeat: int) -> tuple[float, float]:
 
 def time_revolution(params: RotorParameters, use_numba: bool, per_step_calls: bool,
                     repeat: int = 5, hub_varies: bool = False,
-                    modes=None) -> tuple[float, float]:
+                    modes=None, ramp: bool = False,
+                    reuse: bool = True) -> tuple[float, float]:
     """Best wall and CPU time [s] of one revolution of time response at the default 2 deg step.
 
     Parameters
@@ -67,6 +68,12 @@ def time_revolution(params: RotorParameters, use_numba: bool, per_step_calls: bo
         vector every call (hub motion held, as in a standalone run).
     modes : optional
         Rotating modes of ``params`` (``BladeModel.modes``) to reuse; None: computed here.
+    ramp : bool
+        Only with ``per_step_calls``: ``step(dt, hub, ramp=True)``, the hub kinematics linear
+        over each call from the previous call's (docs/fmu_rotor.md "Input interpolation").
+    reuse : bool
+        False: the compiled first-stage reuse is switched off before every call, as after a
+        rollback (``restore_state_vector``) of an iterative master; True: as it comes.
     """
     model = BladeModel(params, use_numba=use_numba, modes=modes)
     flight = FlightCondition(mu=0.3, inflow=0.04, theta0=math.radians(9.0),
@@ -83,13 +90,40 @@ def time_revolution(params: RotorParameters, use_numba: bool, per_step_calls: bo
     sim.step(dt, hub)  # warm-up / compile
 
     def one_rev() -> None:
-        if per_step_calls:
+        if per_step_calls and not reuse:
             for h in hub_list:
-                sim.step(dt, h)
+                sim._reuse_k1 = False  # what restore_state_vector does
+                sim.step(dt, h, ramp)
+        elif per_step_calls:
+            for h in hub_list:
+                sim.step(dt, h, ramp)
         else:
             sim.step(steps * dt, hub)
 
     return _best(one_rev, repeat)
+
+
+def _print_ramp_rows(params: RotorParameters, modes, repeat: int) -> None:
+    """Step cost of the input ramp beside the hold: 180 calls of 2 deg, new hub each, numba.
+
+    Hold and ramp are timed alternately, ``repeat`` rounds of each (best of); with the reuse
+    as it comes (the ramp's first stage always reuses the previous end evaluation, the
+    hold's never with a new hub) and with the reuse off (every call after a rollback).
+    """
+    for reuse in (True, False):
+        best = {False: (math.inf, math.inf), True: (math.inf, math.inf)}
+        for _ in range(max(1, repeat)):
+            for ramp in (False, True):
+                t, cpu = time_revolution(params, True, True, repeat=1, hub_varies=True,
+                                         modes=modes, ramp=ramp, reuse=reuse)
+                best[ramp] = (min(best[ramp][0], t), min(best[ramp][1], cpu))
+        label = "reuse as it comes" if reuse else "reuse off (rollback)"
+        per_step = {k: (v[0] / 180 * 1e6, v[1] / 180 * 1e6) for k, v in best.items()}
+        extra = per_step[True][1] / per_step[False][1] - 1.0
+        print(f"  step cost, numba, new hub each, {label:20s}: hold {per_step[False][0]:6.1f} us "
+              f"wall ({per_step[False][1]:6.1f} us CPU), ramp {per_step[True][0]:6.1f} us wall "
+              f"({per_step[True][1]:6.1f} us CPU): ramp {extra * 100:+5.1f} % CPU per step "
+              "(target: < +10 %)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -99,6 +133,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=5, help="timed repetitions (best of)")
     ap.add_argument("--no-trim", action="store_true", help="skip the trim timing")
     ap.add_argument("--no-numpy", action="store_true", help="skip the numpy-fallback timing")
+    ap.add_argument("--no-ramp", action="store_true",
+                    help="skip the input-ramp (hold versus ramp) step-cost rows")
     args = ap.parse_args(argv or [])
     rev_s = {nb: 2.0 * math.pi / RotorParameters(Nb=nb).Omega for nb in args.blades}
     print(f"numba kernel available: {kernels.HAVE_NUMBA}")
@@ -123,6 +159,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  time response, RK4 at 2 deg, {kind:14s}, {calls:30s}: "
                   f"{t * 1e3:8.2f} ms/rev wall ({real / t:6.1f} x real time), "
                   f"{cpu * 1e3:8.2f} ms CPU")
+        if kernels.HAVE_NUMBA and not args.no_ramp:
+            _print_ramp_rows(p, modes, args.repeat)
     # the trims last: their LAPACK calls leave spinning OpenBLAS threads that would disturb the
     # single-threaded time-response figures (wall time on a 2-core machine)
     if not args.no_trim:

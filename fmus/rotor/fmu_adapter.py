@@ -9,7 +9,9 @@ A thin translation layer on :class:`fmus.fmi.slave.AcsrSlave`; no physics here:
   periodic solution when ``trim`` is false) and starts a
   :class:`.time_domain.RotorSimulator` on the periodic solution at ``psi = 0``;
 * :meth:`RotorAdapter.step` advances the simulator by the communication step with the hub
-  kinematics held over the step (zero-order hold) and publishes the interface hub loads
+  kinematics held over the step (zero-order hold; or, with ``input_interpolation = 1``,
+  linear from the previous communication point's inputs to the ones set for this step: see
+  below) and publishes the interface hub loads
   ``hub.* = F_blades + M_a a_hub``, the contract hub loads ``loads.* = F_blades + M_r a_hub``,
   the azimuth and the blade-1 tip response.
 
@@ -19,6 +21,15 @@ instantaneous apparent mass ``M_inst`` (weak one-step loop, but every coupling s
 unstable at practical steps: a multi-step instability of the held coupling), 2 (default) their
 rigid-body mass ``M_r`` (strong one-step loop, stable with the iterative scheme).  The coupled
 physics does not depend on it.
+
+Input interpolation (parameter ``input_interpolation``, docs/fmu_rotor.md): 0 (default) the
+hub inputs are held over the step (the FMI 2.0 semantics); 1 they vary linearly over the step
+from the values of the previous communication point (at the exit of initialisation: the inputs
+then) to the values set for this step (``RotorSimulator.step(..., ramp=True)``).  Meant for
+masters that set step-END inputs (the project's iterative master with ``hold="end"``: the
+converged coupling is then second order in the step instead of first); a master that sets
+step-start values gets a delay of one step.  The ramp's start value is the simulator's held hub
+kinematics, part of its state vector, so rollback restores it.
 
 Communication step versus the core's internal step: the simulator integrates with RK4 at a
 fixed azimuth step of at most ``max_step_deg`` (default 2 deg); a communication step of
@@ -56,6 +67,7 @@ __all__ = [
     "HUB_INPUTS",
     "HUB_OUTPUTS",
     "IMASS_OUTPUTS",
+    "INPUT_INTERPOLATIONS",
     "INTERFACE_MASSES",
     "CONTRACT_LOAD_OUTPUTS",
     "INTEGER_PARAMETERS",
@@ -134,6 +146,12 @@ CONTRACT_LOAD_OUTPUTS: tuple[tuple[str, str, str], ...] = tuple(
      "whatever interface_mass), frame H")
     for n, u in zip(("Fx", "Fy", "Fz", "Mx", "My", "Mz"), ("N",) * 3 + ("N.m",) * 3,
                     strict=True))
+#: Values of the ``input_interpolation`` parameter -> meaning.
+INPUT_INTERPOLATIONS: dict[int, str] = {
+    0: "hub inputs held over the step (FMI 2.0 default semantics)",
+    1: "hub kinematics linear over the step from the previous communication point's inputs "
+       "to the values set for this step",
+}
 #: Values of the ``interface_mass`` parameter -> RotorSimulator ``add_back``.
 INTERFACE_MASSES: dict[int, str] = {1: "instantaneous", 2: "rigid"}
 #: Outputs: revolution-mean blades' own hub loads in trim.
@@ -204,6 +222,8 @@ class RotorAdapter(AcsrSlave):
         self.model: BladeModel | None = None
         self.trim_result: Any = None
         self.sim: RotorSimulator | None = None
+        #: hub kinematics ramped over a step (input_interpolation = 1), set in setup
+        self._ramp = False
         #: views and tables of the output equations, set in setup (see _publish)
         self._publish_args: tuple[Any, ...] | None = None
         physics: list[str] = []
@@ -234,6 +254,16 @@ class RotorAdapter(AcsrSlave):
                                          "M_inst, 2 their rigid-body mass M_r (default; "
                                          "docs/interface.md)")
         physics.append("interface_mass")
+        self.declare_integer("input_interpolation", causality="parameter", variability="fixed",
+                             start=0, min=0, max=1,
+                             description="hub inputs over a communication step: 0 held "
+                                         "(default, FMI 2.0 semantics); 1 linear from the "
+                                         "values of the previous communication point (at "
+                                         "initialisation: the inputs then) to the values set "
+                                         "for this step, for masters that set step-end inputs "
+                                         "(iterative coupling: second order in the step); "
+                                         "with a master that sets step-start values it adds "
+                                         "a delay of one step (docs/fmu_rotor.md)")
         self.declare_real("max_step_deg", causality="parameter", start=2.0, unit="1",
                           min=0.01, max=10.0,
                           description="largest azimuth step of the core's RK4 integrator "
@@ -291,6 +321,17 @@ class RotorAdapter(AcsrSlave):
         self.imass[:] = sim.add_back_mass.reshape(-1)
         self._publish_args = self._output_equations(sim)
         self._publish()
+        self._ramp = int(self.values["input_interpolation"]) == 1
+        if self._ramp:
+            # the first step ramps from the inputs at the exit of initialisation (set after
+            # publishing: the initial outputs are those of the hold, whatever this parameter)
+            for row, value in zip(HUB_INPUTS, self.hub_in, strict=True):
+                if not math.isfinite(value):
+                    raise ValueError(f"{row[0]} = {float(value)!r} at the exit of "
+                                     "initialisation is not finite (valid range (-inf, inf)); "
+                                     "with input_interpolation = 1 the first step ramps from "
+                                     "it")
+            sim.set_held_hub(self.hub_in)
 
     @staticmethod
     def _output_equations(sim: RotorSimulator) -> tuple[Any, ...]:
@@ -325,11 +366,12 @@ class RotorAdapter(AcsrSlave):
         self.psi_out[0] = self.sim.psi
 
     def step(self, current_time: float, step_size: float) -> bool | None:
-        """Advance the rotor by ``step_size`` [s] with the hub inputs held; publish outputs."""
+        """Advance the rotor by ``step_size`` [s] with the hub inputs held (or ramped, with
+        ``input_interpolation = 1``); publish the outputs."""
         if not (step_size > 0.0 and math.isfinite(step_size)):
             return self.reject_step(f"doStep at t = {current_time!r} s refused: step_size = "
                                     f"{step_size!r} is outside the valid range (0, inf) s")
-        self.sim.step(step_size, self.hub_in)
+        self.sim.step(step_size, self.hub_in, self._ramp)
         self._publish()
         return True
 

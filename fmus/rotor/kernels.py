@@ -355,11 +355,15 @@ def evaluate(*args, use_numba: bool | None = None):
 
 def rk4_advance_numpy(psi0, h, nsteps, q, qd, hub, consts, damp, minv, x, wts,
                       phi_w, dphi_w, ddphi_w, phi_v, dphi_v, ddphi_v, phi_t, dphi_t,
-                      S_w, S_v, basis):
+                      S_w, S_v, basis, hub0=None):
     """Classical RK4 over ``nsteps`` steps of ``h`` [rad] for all blades (numpy version).
 
     ``q, qd`` (Nb, n) are updated in place; returns ``(psi_end, hub_loads (6,), qdd (Nb, n))``
-    with the loads and accelerations at the end state.
+    with the loads and accelerations at the end state.  ``hub0`` (18,), optional: the hub
+    kinematics at the start of the call; they then vary linearly to ``hub`` at its end (a
+    stage at the fraction ``s`` of ``nsteps * h`` sees ``hub0 + s (hub - hub0)``, exactly
+    ``hub`` at ``s = 1``; the input ramp of :meth:`.time_domain.RotorSimulator.step`).  None,
+    or equal to ``hub``: ``hub`` held over the call (bitwise the same numbers).
     """
     nb = q.shape[0]
     spacing = 2.0 * np.pi / nb
@@ -368,20 +372,35 @@ def rk4_advance_numpy(psi0, h, nsteps, q, qd, hub, consts, damp, minv, x, wts,
     zero = np.zeros_like(q)
     tab = (consts, damp, minv, x, wts, phi_w, dphi_w, ddphi_w, phi_v, dphi_v, ddphi_v,
            phi_t, dphi_t, S_w, S_v, basis)
+    ramp = hub0 is not None and not np.array_equal(hub0, hub)
+    if ramp:
+        hub0 = np.array(hub0, dtype=float)
+        dhub = np.asarray(hub, dtype=float) - hub0
 
-    def acc(ps, qq, vv):
-        return evaluate_numpy(ps + offs, qq, vv, zero, hubs, *tab, True, want_loads=False)[2]
+    def stage_hubs(step, frac):
+        """(Nb, 18) hub kinematics of a stage at ``frac`` of sub-step ``step`` [-]."""
+        if not ramp:
+            return hubs
+        if frac == 0.0 and step == 0:
+            return np.broadcast_to(hub0, (nb, 18))
+        if frac == 1.0 and step + 1 == nsteps:
+            return hubs
+        return np.broadcast_to(hub0 + ((step + frac) / nsteps) * dhub, (nb, 18))
+
+    def acc(ps, qq, vv, hh):
+        return evaluate_numpy(ps + offs, qq, vv, zero, hh, *tab, True, want_loads=False)[2]
 
     psi = psi0
-    for _ in range(nsteps):
+    for step in range(nsteps):
+        h1, h2, h4 = stage_hubs(step, 0.0), stage_hubs(step, 0.5), stage_hubs(step, 1.0)
         k1q = qd.copy()
-        k1v = acc(psi, q, qd)
+        k1v = acc(psi, q, qd, h1)
         k2q = qd + 0.5 * h * k1v
-        k2v = acc(psi + 0.5 * h, q + 0.5 * h * k1q, k2q)
+        k2v = acc(psi + 0.5 * h, q + 0.5 * h * k1q, k2q, h2)
         k3q = qd + 0.5 * h * k2v
-        k3v = acc(psi + 0.5 * h, q + 0.5 * h * k2q, k3q)
+        k3v = acc(psi + 0.5 * h, q + 0.5 * h * k2q, k3q, h2)
         k4q = qd + h * k3v
-        k4v = acc(psi + h, q + h * k3q, k4q)
+        k4v = acc(psi + h, q + h * k3q, k4q, h4)
         q += h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
         qd += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
         psi = psi + h
@@ -400,7 +419,7 @@ def rk4_advance(*args, use_numba: bool | None = None):
 
 def rk4_advance_numba(psi0, h, nsteps, q, qd, hub, consts, damp, minv, x, wts,
                       phi_w, dphi_w, ddphi_w, phi_v, dphi_v, ddphi_v, phi_t, dphi_t,
-                      S_w, S_v, basis):
+                      S_w, S_v, basis, hub0=None):
     """Compiled twin of :func:`rk4_advance_numpy` (same arguments and results), by way of the
     packed step kernel that :class:`fmus.rotor.time_domain.RotorSimulator` calls directly."""
     if _rk4_packed is None:
@@ -410,8 +429,9 @@ def rk4_advance_numba(psi0, h, nsteps, q, qd, hub, consts, damp, minv, x, wts,
                        ddphi_v, phi_t, dphi_t, S_w, S_v, basis, np.zeros((6, 6)))
     hub = np.ascontiguousarray(hub, dtype=float)
     qdd = np.zeros((nb, n))
-    out = _rk4_packed(float(psi0), float(h), int(nsteps), q, qd, hub, pack, np.zeros(18), qdd,
-                      False)
+    start = np.zeros(18) if hub0 is None else np.array(hub0, dtype=float).reshape(18)
+    out = _rk4_packed(float(psi0), float(h), int(nsteps), q, qd, hub, pack, start, qdd,
+                      False, hub0 is not None)
     if not np.isfinite(out[12]):
         raise ValueError("hub kinematics are not finite; valid range (-inf, inf)")
     return float(out[12]), out[0:6].copy(), qdd

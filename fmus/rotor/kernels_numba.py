@@ -410,7 +410,7 @@ def evaluate_nb(psi, q, qd, qdd, hub, consts, damp, minv, x, wts,
     return Q, L, qdd_out
 
 @numba.njit(cache=True)
-def rk4_packed(psi0, h, nsteps, q, qd, hub, pack, last_hub, qdd_all, reuse):
+def rk4_packed(psi0, h, nsteps, q, qd, hub, pack, last_hub, qdd_all, reuse, ramp):
     """One ``RotorSimulator.step`` in one compiled call.
 
     Checks that ``hub`` is finite, runs ``nsteps`` classical RK4 steps of ``h`` [rad] for
@@ -421,6 +421,11 @@ def rk4_packed(psi0, h, nsteps, q, qd, hub, pack, last_hub, qdd_all, reuse):
     azimuth [rad].  With a non-finite ``hub`` nothing changes and ``out[12]`` is NaN.
     ``reuse``: ``qdd_all`` and ``last_hub`` are the previous call's end values at this
     state (then an unchanged hub skips one evaluation per blade).
+    ``ramp``: the hub kinematics vary linearly over the call, from ``last_hub`` at its start
+    to ``hub`` at its end: a stage at the fraction ``s`` of the whole call (``nsteps * h``)
+    uses ``last_hub + s (hub - last_hub)`` (exactly ``hub`` at ``s = 1``); a ``hub`` equal to
+    ``last_hub`` is the hold, bit for bit.  The first stage then always sees ``last_hub``,
+    so ``reuse`` holds whatever ``hub``.  False: ``hub`` held over the call.
     """
     out = np.empty(13)
     for k in range(18):
@@ -486,8 +491,27 @@ def rk4_packed(psi0, h, nsteps, q, qd, hub, pack, last_hub, qdd_all, reuse):
     # reuse: qdd_all holds the accelerations at this start state (the end evaluation of the
     # previous call); with the same hub they are the first RK4 stage of the first step
     # (the same call with the same arguments, bitwise the same numbers)
+    # ramp: stage hub vectors hs_c (c = stage 1, stages 2-3, stage 4) from hub0 and dhub;
+    # with a hub equal to last_hub the ramp is the hold (the same code path, bitwise)
+    ramping = False
+    if ramp:
+        for k in range(18):
+            if hub[k] != last_hub[k]:
+                ramping = True
+                break
+    hub0 = np.empty(18)
+    dhub = np.empty(18)
+    hs1 = np.empty(18)
+    hs2 = np.empty(18)
+    hs4 = np.empty(18)
+    for k in range(18):
+        hub0[k] = last_hub[k]
+        dhub[k] = hub[k] - last_hub[k]
+        hs1[k] = hub[k]
+        hs2[k] = hub[k]
+        hs4[k] = hub[k]
     reuse_k1 = reuse
-    if reuse_k1:
+    if reuse_k1 and not ramping:
         for k in range(18):
             if hub[k] != last_hub[k]:
                 reuse_k1 = False
@@ -496,13 +520,26 @@ def rk4_packed(psi0, h, nsteps, q, qd, hub, pack, last_hub, qdd_all, reuse):
     spacing = 2.0 * np.pi / nb
     psi = psi0
     for step in range(nsteps):
+        if ramping:
+            s1 = step / nsteps
+            s2 = (step + 0.5) / nsteps
+            for k in range(18):
+                hs1[k] = hub0[k] + s1 * dhub[k] if step > 0 else hub0[k]
+                hs2[k] = hub0[k] + s2 * dhub[k]
+            if step + 1 == nsteps:
+                for k in range(18):
+                    hs4[k] = hub[k]
+            else:
+                s4 = (step + 1.0) / nsteps
+                for k in range(18):
+                    hs4[k] = hub0[k] + s4 * dhub[k]
         for b in range(nb):
             pb = psi + b * spacing
             if reuse_k1 and step == 0:
                 for j in range(n):
                     acc[j] = qdd_all[b, j]
             else:
-                _eval_one(pb, q[b], qd[b], zero, hub, consts, damp, minv, x, wts,
+                _eval_one(pb, q[b], qd[b], zero, hs1, consts, damp, minv, x, wts,
                           phi_w, dphi_w, ddphi_w, phi_v, dphi_v, ddphi_v, phi_t, dphi_t,
                           S_w, S_v, basis, True, False, Q, L, acc, wk3, wk)
             for j in range(n):
@@ -511,7 +548,7 @@ def rk4_packed(psi0, h, nsteps, q, qd, hub, pack, last_hub, qdd_all, reuse):
             for j in range(n):
                 qs[j] = q[b, j] + 0.5 * h * k1q[b, j]
                 vs[j] = qd[b, j] + 0.5 * h * k1v[b, j]
-            _eval_one(pb + 0.5 * h, qs, vs, zero, hub, consts, damp, minv, x, wts,
+            _eval_one(pb + 0.5 * h, qs, vs, zero, hs2, consts, damp, minv, x, wts,
                       phi_w, dphi_w, ddphi_w, phi_v, dphi_v, ddphi_v, phi_t, dphi_t,
                       S_w, S_v, basis, True, False, Q, L, acc, wk3, wk)
             for j in range(n):
@@ -520,7 +557,7 @@ def rk4_packed(psi0, h, nsteps, q, qd, hub, pack, last_hub, qdd_all, reuse):
             for j in range(n):
                 qs[j] = q[b, j] + 0.5 * h * k2q[b, j]
                 vs[j] = qd[b, j] + 0.5 * h * k2v[b, j]
-            _eval_one(pb + 0.5 * h, qs, vs, zero, hub, consts, damp, minv, x, wts,
+            _eval_one(pb + 0.5 * h, qs, vs, zero, hs2, consts, damp, minv, x, wts,
                       phi_w, dphi_w, ddphi_w, phi_v, dphi_v, ddphi_v, phi_t, dphi_t,
                       S_w, S_v, basis, True, False, Q, L, acc, wk3, wk)
             for j in range(n):
@@ -529,7 +566,7 @@ def rk4_packed(psi0, h, nsteps, q, qd, hub, pack, last_hub, qdd_all, reuse):
             for j in range(n):
                 qs[j] = q[b, j] + h * k3q[b, j]
                 vs[j] = qd[b, j] + h * k3v[b, j]
-            _eval_one(pb + h, qs, vs, zero, hub, consts, damp, minv, x, wts,
+            _eval_one(pb + h, qs, vs, zero, hs4, consts, damp, minv, x, wts,
                       phi_w, dphi_w, ddphi_w, phi_v, dphi_v, ddphi_v, phi_t, dphi_t,
                       S_w, S_v, basis, True, False, Q, L, acc, wk3, wk)
             for j in range(n):

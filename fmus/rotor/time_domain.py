@@ -9,15 +9,21 @@ explicit, non-stiff at this step (highest kept mode, torsion 2 at 9.1/rev: ``ome
 well inside the RK4 stability limit 2.8) and the method is self-starting and single-step (its
 state is just ``(t, psi, q, q')``, which keeps save/restore exact).
 
-The hub kinematics are held constant over a call to :meth:`RotorSimulator.step`; a call with a
-``dt`` larger than the maximum azimuth step is divided into equal sub-steps.
+The hub kinematics are held constant over a call to :meth:`RotorSimulator.step`, or, with
+``ramp=True``, vary linearly over it from the held kinematics of the previous call
+(:attr:`RotorSimulator.held_hub`) to the new ones (every RK4 stage of every sub-step sees
+``hub0 + s (hub1 - hub0)`` at its fraction ``s`` of the call; the input interpolation that
+makes an iterated step-end coupling second order, docs/fmu_rotor.md "Input interpolation");
+a call with a ``dt`` larger than the maximum azimuth step is divided into equal sub-steps.
 
 With numba, one ``step`` is one compiled call (:func:`.kernels.pack_tables` packs the constant
 tables into one array, so the call unboxes few arguments): hub finiteness check, RK4, end-state
 loads and interface-mass term.  The end-state accelerations are the next call's first RK4 stage
-when that call gets bitwise the same hub kinematics (hub held); they are then reused instead of
-evaluated again (same function, same arguments: the same numbers).  ``set_state`` and a changed
-hub vector switch the reuse off.  Without numba the plain numpy path is used.
+when that call gets bitwise the same hub kinematics (hub held), and always with the ramp (its
+first stage sees the held kinematics); they are then reused instead of evaluated again (same
+function, same arguments: the same numbers).  ``set_state``, ``set_held_hub`` with other
+values and, without the ramp, a changed hub vector switch the reuse off.  Without numba the
+plain numpy path is used.
 
 State storage: the complete state apart from ``time`` and ``psi`` lives in ONE contiguous float64
 array, :attr:`RotorSimulator.state_vector` = ``[q, q', q'' (Nb x n_dof each, row-major), held hub
@@ -186,15 +192,23 @@ class RotorSimulator:
         self.blade_hub_loads[...] = loads.sum(axis=0)
         self.hub_loads[...] = self.blade_hub_loads + self.add_back_mass @ hub[12:18]
 
-    def step(self, dt: float, hub=None) -> np.ndarray:
-        """Advance by ``dt`` seconds with the hub kinematics held over the step.
+    def step(self, dt: float, hub=None, ramp: bool = False) -> np.ndarray:
+        """Advance by ``dt`` seconds with the hub kinematics held (or ramped) over the step.
 
         Parameters
         ----------
         dt : float
             Time step [s], > 0.
         hub : array_like, optional
-            (18,) hub kinematics in H [SI]; None: hub fixed.
+            (18,) hub kinematics in H [SI] (at the end of the step with ``ramp``); None: hub
+            fixed (zero).
+        ramp : bool
+            False (default): ``hub`` held over the step.  True: the kinematics vary linearly
+            from :attr:`held_hub` (the previous call's ``hub``, or :meth:`set_held_hub`) at
+            the start to ``hub`` at the end; every RK4 stage, of every sub-step, uses
+            ``hub0 + s (hub - hub0)`` at its fraction ``s`` of ``dt``.  With ``hub`` equal to
+            :attr:`held_hub` the result is the hold's, bit for bit.  The end loads are those
+            at ``hub`` in both cases.
 
         Returns
         -------
@@ -221,8 +235,9 @@ class RotorSimulator:
         if self._fast:
             # one compiled call: finiteness check, RK4, end loads, interface-mass term; the
             # first RK4 stage reuses the previous end evaluation when the hub is unchanged
+            # (with the ramp always: its first stage sees the held hub)
             out = kernels._rk4_packed(self.psi, h, nsteps, self._q, self._qd, h18, self._pack,
-                                      self._hub, self._qdd, self._reuse_k1)
+                                      self._hub, self._qdd, self._reuse_k1, bool(ramp))
             psi_end = out[12]
             if psi_end != psi_end:  # NaN: non-finite hub kinematics, state untouched
                 check_hub(h18, 1)
@@ -236,7 +251,8 @@ class RotorSimulator:
             check_hub(h18, 1)
         h18 = h18.copy()
         psi_end, loads, qdd = self._advance(
-            self.psi, h, nsteps, self._q, self._qd, h18, *self._kernel_args)
+            self.psi, h, nsteps, self._q, self._qd, h18, *self._kernel_args,
+            hub0=self._hub.copy() if ramp else None)
         self.psi = float(psi_end)
         self.time += dt
         self._qdd[...] = qdd
@@ -244,6 +260,37 @@ class RotorSimulator:
         self.blade_hub_loads[...] = loads
         self.hub_loads[...] = loads + self.add_back_mass @ h18[12:18]
         return self.hub_loads.copy()
+
+    # ------------------------------------------------------------------ held hub kinematics
+    @property
+    def held_hub(self) -> np.ndarray:
+        """(18,) hub kinematics held by the simulator [SI, frame H] (a copy): the ``hub`` of
+        the last :meth:`step` (zero at construction), or the :meth:`set_held_hub` value; where
+        the next ``step(..., ramp=True)`` starts from."""
+        return self._hub.copy()
+
+    def set_held_hub(self, hub) -> None:
+        """Set the held hub kinematics without stepping.
+
+        The modal state and the loads outputs (``hub_loads``, ``blade_hub_loads``) are not
+        changed (they stay those of the last step or construction); the next
+        ``step(..., ramp=True)`` ramps from ``hub``.  :attr:`rigid_hub_loads` reads the held
+        acceleration, so it follows ``hub``.
+
+        Parameters
+        ----------
+        hub : array_like
+            (18,) hub kinematics in H [SI], finite.
+
+        Raises
+        ------
+        RotorInputError
+            ``hub`` has another shape or non-finite values.
+        """
+        h18 = check_hub(hub, 1)[0]
+        if not np.array_equal(h18, self._hub):
+            self._reuse_k1 = False  # the stored q'' belongs to the previous held hub
+        self._hub[...] = h18
 
     # ------------------------------------------------------------------ outputs / state
     @property
