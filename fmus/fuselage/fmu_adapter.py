@@ -3,8 +3,18 @@
 A thin translation layer (no physics): parameters -> :class:`.FuselageOptions` ->
 :func:`.build_reference_fuselage` -> :class:`.StateSpaceModel`; ``doStep`` advances a
 :class:`.FuselageSimulator` (exact discretisation, first-order hold) with the connected inputs
-held over the step (equal end values) and publishes its outputs.  Variables follow DESIGN.md
-section 3 / docs/interface.md; the full table is in docs/fmu_fuselage.md.
+held over the step (equal end values) and publishes its outputs.
+
+Input interpolation (Integer parameter ``input_interpolation``): 0 (default) holds every input;
+1 ramps the six hub loads linearly over the step from their values at the previous
+communication point (``hub_prev``, part of the FMU state vector, set at the exit of
+initialisation) to the values set for this step, which makes the coupling second order for a
+master that sets step-end inputs (with step-start inputs it delays the hub loads by one step).
+The actuator forces ``act.u*`` always stay held: they come from a sampled-data controller
+through a zero-order hold.
+
+Variables follow DESIGN.md section 3 / docs/interface.md; the full table is in
+docs/fmu_fuselage.md.
 
 Model construction.  The reduced model of the default parameters is built at FMU build time
 (``orchestrator/build/fuselage.py``) and stored in the resources (``DEFAULT_MODEL_FILE``, with the
@@ -52,8 +62,13 @@ DISCRETISATION_CACHE_SIZE = 8
 #: ``actuator_axes`` enumeration (Integer parameter)
 ACTUATOR_AXES = {1: "vertical", 2: "inclined"}
 #: the adapter's arrays in its state vector (fmus.fmi.state.FlatStateMixin): inputs, outputs
-#: (value-reference order: one fmi2GetReal of the outputs is one slice), modal state
-STATE_ARRAYS = ("u", "y", "x")
+#: (value-reference order: one fmi2GetReal of the outputs is one slice), modal state, and the
+#: hub loads of the previous communication point (start of the ramp, ``input_interpolation``)
+STATE_ARRAYS = ("u", "y", "x", "hub_prev")
+#: ``input_interpolation`` enumeration (Integer parameter): 0 held, 1 hub loads linear
+INPUT_INTERPOLATION = {0: "held", 1: "hub loads linear over the step"}
+#: inputs ramped with ``input_interpolation = 1``: the six hub loads (``act.u*`` stay held)
+N_RAMPED = 6
 
 _DEFAULTS = FuselageOptions()
 _OMEGA = float(_DEFAULTS.Omega)
@@ -247,6 +262,10 @@ def _output_rows() -> list[tuple[str, str, float, str]]:
             station, axis = name.split(".")
             unit, text = "m/s", (f"velocity {axis[1]} at station {station} (B frame), "
                                  "perturbation about trim")
+        elif quantity in ("x", "y", "z"):
+            station = name.split(".")[0]
+            unit, text = "m", (f"displacement {quantity} at station {station} (B frame), "
+                               "perturbation about trim")
         else:
             station, axis = name.split(".")
             unit, text = "m/s2", (f"acceleration {axis[1]} at station {station} (B frame, gravity "
@@ -323,6 +342,20 @@ class FuselageAdapter(AcsrSlave):
         depends = model_names + list(INPUTS)
         self.y = self.declare_table("y", _output_rows(), causality="output", depends_on=depends,
                                     feedthrough=())
+        # declared last, so that every earlier value reference stays that of the contract
+        self.declare_integer("input_interpolation", causality="parameter", start=0,
+                             min=min(INPUT_INTERPOLATION), max=max(INPUT_INTERPOLATION),
+                             description="0: inputs held over the step (FMI default); 1: the "
+                             "six hub loads hub.F*, hub.M* linear over the step from their "
+                             "values at the previous communication point to the values set "
+                             "for this step (for masters that set step-end inputs, such as an "
+                             "iterative master; with step-start inputs this delays the hub "
+                             "loads by one step); act.u* always held (zero-order hold of a "
+                             "sampled-data controller)")
+        #: hub loads at the previous communication point [N, N m] (the start of the ramp)
+        self.hub_prev = np.zeros(N_RAMPED)
+        #: input_interpolation == 1, read in setup()
+        self._ramp = False
         # inputs, outputs and modal state in one contiguous vector (the FMU state)
         self.pack_state_arrays(STATE_ARRAYS)
 
@@ -332,8 +365,13 @@ class FuselageAdapter(AcsrSlave):
         resources = Path(self.resources) if self.resources else None
         self.ss = _cached_model(values, resources)
         self._simulators = {}
+        mode = int(self.values["input_interpolation"])
+        if mode not in INPUT_INTERPOLATION:
+            raise ValueError(f"input_interpolation = {mode} is outside the valid range 0..1")
+        self._ramp = mode == 1
         self.x = np.array(self.ss.x0, dtype=float)
         self.pack_state_arrays(STATE_ARRAYS)  # the state vector now holds x
+        self.hub_prev[:] = self.u[:N_RAMPED]  # the ramp of the first step starts here
         # initial outputs: the core's output equation y = C x0 + D u + y_offset
         self.y[:] = self.ss.C @ self.x + self.ss.D @ self.u + self.ss.y_offset
 
@@ -346,18 +384,24 @@ class FuselageAdapter(AcsrSlave):
             sim = self._simulator(step_size)
         v = self.values
         amplitude = v["exc.amplitude"]
+        u = u_end = self.u  # held inputs: the same values at both ends
+        if self._ramp:  # hub loads from the previous communication point's values
+            u = self._u_step
+            u[:N_RAMPED] = self.hub_prev
+            u[N_RAMPED:] = self.u[N_RAMPED:]
         if amplitude != 0.0:
-            u, u_end = self._u_step, self._u_end
-            u[:] = self.u
+            if u is self.u:
+                u = self._u_step
+                u[:] = self.u
+            u_end = self._u_end
             u_end[:] = self.u
             k, omega, phase = v["exc.component"] - 1, v["exc.frequency"], v["exc.phase"]
             u[k] += amplitude * math.sin(omega * current_time + phase)
             u_end[k] += amplitude * math.sin(omega * (current_time + step_size) + phase)
-        else:
-            u = u_end = self.u  # held inputs: the same values at both ends
         sim.set_state(self.x)
         self.y[:] = sim.step(u, u_end)
         self.x[:] = sim.state
+        self.hub_prev[:] = self.u[:N_RAMPED]
         return True
 
     def _simulator(self, step_size: float) -> FuselageSimulator:

@@ -458,4 +458,5 @@ def _output_rows(af: AirframeModel, n_full: int, n_in: int):
         kinds.append("d")
         pert.append(False)
     station_rows("v")  # STATION_VELOCITY_OUTPUTS
+    station_rows("d")  # STATION_DISPLACEMENT_OUTPUTS
     return np.array(rows), np.array(direct), kinds, np.array(pert)

@@ -48,8 +48,14 @@ TRANS_OUTPUTS: tuple[str, ...] = tuple(f"trans.{q}" for q in ("Fx", "Fy", "Fz", 
 #: times j omega is the continuous acceleration phasor, free of the held inputs' staircase
 STATION_VELOCITY_OUTPUTS: tuple[str, ...] = tuple(
     f"{s}.v{a}" for s in STATIONS for a in ("x", "y", "z"))
+#: station displacements (after the velocities, so every earlier value reference stays):
+#: their samples alias a held input's staircase (harmonics near the sampling frequency) far
+#: less than the velocities, relative to the Nb/rev content, so ``(Nb Omega)^2 |X|`` of their
+#: Nb/rev phasor is the cleanest continuous acceleration amplitude
+STATION_DISPLACEMENT_OUTPUTS: tuple[str, ...] = tuple(
+    f"{s}.{a}" for s in STATIONS for a in ("x", "y", "z"))
 OUTPUTS: tuple[str, ...] = (HUB_OUTPUTS + STATION_OUTPUTS + ACTUATOR_OUTPUTS + TRANS_OUTPUTS
-                            + STATION_VELOCITY_OUTPUTS)
+                            + STATION_VELOCITY_OUTPUTS + STATION_DISPLACEMENT_OUTPUTS)
 
 
 class StateSpaceError(ValueError):

@@ -107,12 +107,13 @@ def test_fuselage_fmu_validates_and_declares_the_contract(fmu: Path) -> None:
         assert v.description, v.name
     assert by_causality["input"] == list(INPUTS)
     assert by_causality["output"] == list(OUTPUTS)
-    assert len(OUTPUTS) == 18 + 36 + 8 + 6 + 36
+    assert len(OUTPUTS) == 18 + 36 + 8 + 6 + 36 + 36
     by_name = {v.name: v for v in md.modelVariables}
     units = {"hub.Fz": "N", "hub.Mx": "N.m", "act.u1": "N", "hub.x": "m", "hub.rx": "rad",
              "hub.alz": "rad/s2", "pilot.az": "m/s2", "act.d3": "m", "act.f2": "N",
              "trans.My": "N.m", "trim.F0z": "N", "trim.M0z": "N.m", "imass.m11": "kg",
-             "imass.m66": "kg.m2", "exc.frequency": "rad/s", "suspension_frequency": "Hz"}
+             "imass.m66": "kg.m2", "exc.frequency": "rad/s", "suspension_frequency": "Hz",
+             "pilot.vx": "m/s", "pilot.x": "m", "acttip4.z": "m"}
     assert {n: by_name[n].unit for n in units} == units
     # hub-load inputs start at the trim loads; every parameter has a range
     trim = adapter.default_trim_loads()
@@ -124,6 +125,15 @@ def test_fuselage_fmu_validates_and_declares_the_contract(fmu: Path) -> None:
             assert v.min is not None and v.max is not None, v.name
     assert by_name["exc.amplitude"].variability == "tunable"
     assert by_name["actuator_axes"].type == "Integer"
+    ramp = by_name["input_interpolation"]
+    assert (ramp.type, ramp.causality, ramp.variability, ramp.start, ramp.min, ramp.max) == (
+        "Integer", "parameter", "fixed", "0", "0", "1")
+    assert "previous communication point" in ramp.description
+    # outputs contiguous in OUTPUTS order (one slice), velocities and displacements after the
+    # contract's 68; the parameter added last, so no earlier value reference moved
+    refs = [by_name[n].valueReference for n in OUTPUTS]
+    assert refs == list(range(refs[0], refs[0] + len(OUTPUTS)))
+    assert ramp.valueReference == max(v.valueReference for v in md.modelVariables)
     assert (md.coSimulation.canGetAndSetFMUstate, md.coSimulation.canSerializeFMUstate) == (
         True, True)
     assert float(md.defaultExperiment.stepSize) == pytest.approx(H, rel=1e-15)
@@ -259,6 +269,26 @@ def test_fuselage_fmu_excitation_is_the_documented_signal(fmu: Path, shipped_mod
     assert np.array_equal(fmu_rows, np.array(expected))
 
 
+def test_fuselage_fmu_input_interpolation_ramps_the_hub_loads(fmu: Path, shipped_model) -> None:
+    """input_interpolation = 1 through fmpy: each step ramps the hub loads from the previous
+    communication point's values (the start values at the first step) to the values set,
+    the actuator forces held: the core's first-order hold with those ends, bitwise."""
+    u = input_history(4)
+    with FmuInstance(fmu, {"input_interpolation": 1}) as instance:
+        instance.initialize()
+        fmu_rows = run_fmu(instance, u)
+    ss, _ = shipped_model
+    sim = FuselageSimulator(ss, dt=H, hold="foh")
+    hub_prev = adapter.default_trim_loads()  # the inputs' start values
+    expected = []
+    for row in u:
+        start = np.concatenate([hub_prev, row[6:]])
+        expected.append(sim.step(start, row).copy())
+        hub_prev = row[:6]
+    assert np.array_equal(fmu_rows, np.array(expected))
+    assert not np.array_equal(fmu_rows, run_core(ss, u))  # not the hold
+
+
 def test_fuselage_fmu_refuses_a_damaged_model_resource(shipped_model, tmp_path: Path) -> None:
     ss, key = shipped_model
     path = tmp_path / adapter.DEFAULT_MODEL_FILE
@@ -372,6 +402,7 @@ def test_fuselage_fmu_reset_and_two_instances(fmu: Path) -> None:
     ({"modal_damping": 2.0}, "modal_damping = 2.0 is outside the valid range 0.0001..0.99"),
     ({"Nb": 9}, "Nb = 9 is outside the valid range 2..8"),
     ({"imass.m12": 5.0}, "interface_mass must be symmetric"),
+    ({"input_interpolation": 2}, "input_interpolation = 2 is outside the valid range 0..1"),
 ])
 def test_fuselage_fmu_bad_parameter_fails_the_step_with_a_message(fmu: Path, parameters,
                                                                   message: str) -> None:

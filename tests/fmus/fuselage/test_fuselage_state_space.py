@@ -180,7 +180,7 @@ def test_output_and_input_names_follow_contract(fus):
     assert ss.outputs[:18] == tuple(
         f"hub.{q}" for q in ("x", "y", "z", "rx", "ry", "rz", "vx", "vy", "vz", "wx", "wy",
                              "wz", "ax", "ay", "az", "alx", "aly", "alz"))
-    assert len(ss.outputs) == 18 + 36 + 8 + 6 + 36
+    assert len(ss.outputs) == 18 + 36 + 8 + 6 + 36 + 36
     with pytest.raises(ValueError, match="unknown"):
         ss.index(["hub.q"])
 
@@ -200,6 +200,56 @@ def test_station_velocities_are_the_integrals_of_the_accelerations(fus):
     iv, ia = ss.index(vel), ss.index(acc)
     assert np.all(ss.D[iv] == 0.0)
     assert np.max(np.abs(ss.D[ia])) > 0.0
+
+
+def test_station_displacements_are_the_integrals_of_the_velocities(fus):
+    """Station displacements come after the velocities (every earlier output keeps its index)
+    and, from every input at 4/rev and at an airframe-mode frequency, ``H_a = -omega^2 H_x``
+    and ``H_v = j omega H_x`` (1e-9 relative); no direct feed-through; at the trim
+    equilibrium they read zero (perturbations about trim)."""
+    ss = fus.state_space
+    acc = [f"{s}.a{a}" for s in STATIONS for a in "xyz"]
+    vel = [f"{s}.v{a}" for s in STATIONS for a in "xyz"]
+    disp = [f"{s}.{a}" for s in STATIONS for a in "xyz"]
+    assert list(ss.outputs[-36:]) == disp
+    assert list(ss.outputs[-72:-36]) == vel
+    mode_hz = float(fus.frequencies_hz[6])  # the first elastic mode
+    for f_hz in (4 * 44.4 / (2 * np.pi), mode_hz):
+        w = 2 * np.pi * f_hz
+        Ha = ss.frequency_response(w, list(ss.inputs), acc)
+        Hv = ss.frequency_response(w, list(ss.inputs), vel)
+        Hx = ss.frequency_response(w, list(ss.inputs), disp)
+        assert np.max(np.abs(Ha + w**2 * Hx)) <= 1e-9 * np.max(np.abs(Ha))
+        assert np.max(np.abs(Hv - 1j * w * Hx)) <= 1e-9 * np.max(np.abs(Hv))
+    ix = ss.index(disp)
+    assert np.all(ss.D[ix] == 0.0)
+    y_eq = ss.C @ ss.x0 + ss.D @ ss.u_trim + ss.y_offset
+    assert np.max(np.abs(y_eq[ix])) <= 1e-12
+
+
+def test_station_displacement_samples_alias_a_held_staircase_far_less(fus):
+    """A 4/rev input held over 2 deg steps is a staircase with lines at 4/rev + m 180/rev
+    (weights (1 - exp(-i w_m h)) / (i w_m h)); sampled at the step ends they fold onto 4/rev:
+    ``sum_{m != 0} H(i w_m) c_m``.  Per kN of every input, the Nb/rev acceleration estimated
+    as ``(Nb Omega)^2 |X|`` from the displacement samples is off by under 1e-4 g at every
+    station and axis (measured 3.9e-5 g); ``Nb Omega |V|`` from the velocities by up to
+    0.027 g (more than 100 times more)."""
+    ss = fus.state_space
+    omega, h = 4 * 44.4, 2 * np.pi / 44.4 / 180
+    disp = [f"{s}.{a}" for s in STATIONS for a in "xyz"]
+    vel = [f"{s}.v{a}" for s in STATIONS for a in "xyz"]
+    alias = {"x": 0.0, "v": 0.0}
+    for m in [k for k in range(-20, 21) if k != 0]:
+        w_m = omega + m * 2 * np.pi / h
+        c_m = (1 - np.exp(-1j * w_m * h)) / (1j * w_m * h)
+        for key, names in (("x", disp), ("v", vel)):
+            H = ss.frequency_response(abs(w_m), list(ss.inputs), names)
+            alias[key] = alias[key] + c_m * (H if w_m > 0 else np.conj(H))
+    g_per_kn = 1000.0 / 9.80665
+    from_x = np.max(np.abs(alias["x"])) * omega**2 * g_per_kn
+    from_v = np.max(np.abs(alias["v"])) * omega * g_per_kn
+    assert from_x < 1e-4, from_x
+    assert from_v > 100 * from_x, (from_v, from_x)
 
 
 @pytest.mark.parametrize("options", [{"Nb": 5}, {"actuator_axes": "inclined"}],
