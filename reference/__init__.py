@@ -9,6 +9,7 @@ must know nothing of helicopters) and outside ``fmus/*`` (each core stays self-c
 Public API::
 
     solve_coupled, CoupledOptions, ControlSpec, CoupledSolution     (coupled_hb.py)
+    SteadyStateFoldError, continue_static_compliance                (continuation.py)
     FuselageHarmonics                                               (fuselage_harmonics.py)
     floquet_analysis, isolated_blade_floquet, FloquetResult, FloquetMode   (floquet.py)
     coupled_actuator_transfer                                       (coupled_plant.py)
@@ -16,6 +17,7 @@ Public API::
 """
 
 from .compare import max_family_differences, relative_differences
+from .continuation import SteadyStateFoldError, continue_static_compliance
 from .coupled_hb import (
     ControlSpec,
     CoupledOptions,
@@ -36,7 +38,9 @@ __all__ = [
     "FloquetResult",
     "FuselageHarmonics",
     "ReferenceInputError",
+    "SteadyStateFoldError",
     "build_case",
+    "continue_static_compliance",
     "coupled_actuator_transfer",
     "floquet_analysis",
     "isolated_blade_floquet",

@@ -33,11 +33,13 @@ from fmus.rotor.harmonic_balance import (
 )
 
 from .case import ReferenceCase, build_case
+from .continuation import SteadyStateFoldError, continue_static_compliance
 from .coupled_problem import ACTUATOR_INPUTS, LEG_FORCES, CoupledProblem
 from .fuselage_harmonics import FuselageHarmonics
 
 __all__ = ["ControlSpec", "CoupledOptions", "CoupledSolution", "ReferenceInputError",
-           "solve_coupled", "build_case"]
+           "SteadyStateFoldError", "build_case", "default_collocation", "make_problem",
+           "solve_coupled"]
 
 G_STANDARD = 9.80665  # [m/s^2]
 LOAD_KEYS = ("Fx_N", "Fy_N", "Fz_N", "Mx_Nm", "My_Nm", "Mz_Nm")
@@ -130,7 +132,8 @@ class CoupledOptions:
     n_fuselage_harmonics : int
         Multiples of Nb/rev N_f in the hub loads and fuselage response [-], 1..4 (default 2).
     n_points : int or None
-        Collocation azimuths (default the rotor's ``collocation_count``).
+        Collocation azimuths (default :func:`default_collocation`: the rotor's
+        ``collocation_count``, for odd Nb at least 200).
     n_elastic_modes : int or None
         Fuselage elastic modes N_e (None: the fuselage default).
     trim : {"coupled", "fixed"}
@@ -220,6 +223,9 @@ class CoupledSolution:
         (2N_f+1, 6) the contract hub loads ``F_blades + M_r a_hub`` with the blades' rigid-body
         mass (the Rotor FMU's ``loads.*``; independent of the interface mass) [N, N m]; None:
         ``hub_load_coefficients``.
+    continuation_steps : int
+        Steps of the static-compliance continuation (:mod:`.continuation`) the fixed-trim
+        solve needed after the direct solve stalled; 0: none [-].
     """
 
     mu: float
@@ -243,6 +249,7 @@ class CoupledSolution:
     unknowns: np.ndarray = field(repr=False, default=None)  # type: ignore[assignment]
     nb_omega: float = 0.0
     contract_load_coefficients: np.ndarray | None = field(repr=False, default=None)
+    continuation_steps: int = 0
 
     # ---------------------------------------------------------------- accessors
     def output_phasor(self, name: str, harmonic: int = 1) -> complex:
@@ -353,6 +360,9 @@ def solve_coupled(mu: float | None = None, *, case: ReferenceCase | None = None,
 
     Raises
     ------
+    SteadyStateFoldError
+        (a ``ConvergenceError``) fixed trim only: the solution branch followed from no static
+        deflection of the suspension folds before the full deflection: no steady state.
     ConvergenceError
         The residual norm is not below ``options.tol`` (no numbers returned).
     """
@@ -363,16 +373,9 @@ def solve_coupled(mu: float | None = None, *, case: ReferenceCase | None = None,
         case = build_case(_check_mu(mu), n_blades, opt.n_harmonics, opt.n_elastic_modes)
     t0 = time.perf_counter()
     params, model, iso = case.params, case.model, case.isolated
-    harm = FuselageHarmonics(case.fuselage.state_space, params.Nb, params.Omega,
-                             opt.n_fuselage_harmonics)
-    spec = None if control is None else control.resolved(harm)
-    nh = opt.n_harmonics
-    n_pts = opt.n_points or collocation_count(nh, params.Nb)
-    while n_pts <= 2 * opt.n_fuselage_harmonics * params.Nb:
-        n_pts += params.Nb
-    fixed = iso.trim_vector if opt.trim == "fixed" else None
-    prob = CoupledProblem(model, params, FlightCondition, harm, nh, n_pts, fixed, spec,
-                          interface_mass=case.interface_mass)
+    prob = make_problem(case, opt, control)
+    harm, spec, nh, n_pts = prob.harm, prob.control, opt.n_harmonics, prob.basis.psi.size
+    fixed = prob.fixed_trim
 
     if initial is not None and initial.unknowns is not None and initial.options == opt \
             and initial.unknowns.size == prob.size:
@@ -404,6 +407,21 @@ def solve_coupled(mu: float | None = None, *, case: ReferenceCase | None = None,
 
     x, res = solve_nonlinear(residual, prob.jacobian, x0, opt.max_evaluations)
     norm = float(np.linalg.norm(res))
+    steps = 0
+    if not norm < opt.tol and fixed is not None:
+        # near the static divergence of the held-control suspension (docs/reference_hb.md,
+        # "Existence at mu = 0.4"): follow the branch from no static deflection; raises
+        # SteadyStateFoldError when it folds before the full compliance
+        try:
+            cont = continue_static_compliance(prob, x0, opt.tol)
+        except SteadyStateFoldError as exc:
+            reason = str(exc).rsplit(" (residual norm", 1)[0]  # the new error adds it again
+            raise SteadyStateFoldError(f"coupled harmonic balance at mu = {params.mu:g}: "
+                                       f"{reason}", exc.residual, exc.fold_scale,
+                                       exc.branch) from None
+        x, steps = cont.x, cont.steps
+        res = residual(x)
+        norm = float(np.linalg.norm(res))
     if not norm < opt.tol:
         raise ConvergenceError(f"coupled harmonic balance at mu = {params.mu:g} did not converge"
                                f" to tol = {opt.tol:g}", res)
@@ -424,8 +442,64 @@ def solve_coupled(mu: float | None = None, *, case: ReferenceCase | None = None,
         evaluations=counter["n"], solve_time_s=time.perf_counter() - t0, unknowns=x,
         nb_omega=params.Nb * params.Omega,
         contract_load_coefficients=blade_loads + accel @ np.asarray(model.interface_mass).T,
+        continuation_steps=steps,
     )
     return sol
+
+
+#: fewest collocation azimuths for an odd blade number (reverse-flow quadrature, below) [-]
+ODD_NB_MIN_POINTS = 200
+
+
+def default_collocation(n_harmonics: int, n_blades: int) -> int:
+    """Default collocation azimuths per revolution of the coupled harmonic balance [-].
+
+    The rotor's ``collocation_count`` (smallest multiple of Nb >= 4 N_H + 8); for an odd Nb
+    at least :data:`ODD_NB_MIN_POINTS`, as an odd multiple of Nb.  Why: the blade loads have
+    a kink in azimuth where the reverse-flow region appears and leaves at the root (the lift-type
+    terms are cut there), so their harmonics decay as n^-2 and the collocation sums alias them
+    onto Nb/rev with an error falling as N^-2, independent of N_H.  For Nb = 4 it is < 2e-4 of
+    the significant Nb/rev amplitudes at 56 points; for Nb = 5 it is 2.6e-2 at 60 points
+    (mu = 0.1), 5.5e-4 at 205, and even multiples of 5 are 2-4 times worse than the odd
+    neighbours (docs/reference_hb.md, "Collocation count and the reverse-flow kink").
+
+    Parameters
+    ----------
+    n_harmonics : int
+        Blade harmonics N_H [-].
+    n_blades : int
+        Nb [-].
+    """
+    n = collocation_count(n_harmonics, n_blades)
+    nb = int(n_blades)
+    if nb % 2:
+        n = max(n, nb * -(-ODD_NB_MIN_POINTS // nb))
+        if (n // nb) % 2 == 0:
+            n += nb
+    return int(n)
+
+
+def make_problem(case: ReferenceCase, options: CoupledOptions,
+                 control: ControlSpec | None = None) -> CoupledProblem:
+    """The coupled algebraic system of ``case`` with ``options`` and ``control``.
+
+    Parameters
+    ----------
+    case : ReferenceCase
+    options : CoupledOptions
+    control : ControlSpec, optional
+        Resolved here against the fuselage harmonics (None: baseline).
+    """
+    params = case.params
+    harm = FuselageHarmonics(case.fuselage.state_space, params.Nb, params.Omega,
+                             options.n_fuselage_harmonics)
+    spec = None if control is None else control.resolved(harm)
+    n_pts = options.n_points or default_collocation(options.n_harmonics, params.Nb)
+    while n_pts <= 2 * options.n_fuselage_harmonics * params.Nb:
+        n_pts += params.Nb
+    fixed = case.isolated.trim_vector if options.trim == "fixed" else None
+    return CoupledProblem(case.model, params, FlightCondition, harm, options.n_harmonics,
+                          n_pts, fixed, spec, interface_mass=case.interface_mass)
 
 
 def _linear_control_estimate(prob: CoupledProblem, f0: np.ndarray) -> np.ndarray:

@@ -17,9 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 import scipy.optimize
 
-from .coupled_hb import ControlSpec, CoupledOptions, CoupledSolution
-from .coupled_problem import CoupledProblem
-from .fuselage_harmonics import FuselageHarmonics
+from .coupled_hb import ControlSpec, CoupledOptions, CoupledSolution, make_problem
 
 __all__ = ["coupled_actuator_transfer"]
 
@@ -40,20 +38,9 @@ def coupled_actuator_transfer(case, baseline: CoupledSolution, channels: Sequenc
     """
     if not amplitude_n > 0:
         raise ValueError(f"amplitude_n = {amplitude_n!r} is outside the valid range (0, inf)")
-    from fmus.rotor import FlightCondition
-    from fmus.rotor.harmonic_balance import collocation_count
-
     opt: CoupledOptions = baseline.options
-    params = case.params
-    harm = FuselageHarmonics(case.fuselage.state_space, params.Nb, params.Omega,
-                             opt.n_fuselage_harmonics)
-    spec = ControlSpec("sensors", tuple(channels)).resolved(harm)
-    n_pts = opt.n_points or collocation_count(opt.n_harmonics, params.Nb)
-    while n_pts <= 2 * opt.n_fuselage_harmonics * params.Nb:
-        n_pts += params.Nb
-    fixed = case.isolated.trim_vector if opt.trim == "fixed" else None
-    prob = CoupledProblem(case.model, params, FlightCondition, harm, opt.n_harmonics, n_pts,
-                          fixed, spec, interface_mass=case.interface_mass)
+    spec = ControlSpec("sensors", tuple(channels))
+    prob = make_problem(case, opt, spec)
     n_free = prob.size - 8
     x_b = prob.pack(baseline.periodic.coefficients, baseline.trim_vector,
                     baseline.hub_load_coefficients, np.zeros((2, 4)))

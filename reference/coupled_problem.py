@@ -125,6 +125,9 @@ class CoupledProblem:
         self.n_u = 0 if control is None else 8
         if control is not None:
             self.i_reg = harmonics.output_index(control.channels)
+        #: scale of the suspension's static deflection (fixed trim only) [-]: 1 the model;
+        #: 0 no static deflection (homotopy parameter of :mod:`.continuation`)
+        self.static_scale = 1.0
 
     # ------------------------------------------------------------------ layout
     @property
@@ -170,9 +173,13 @@ class CoupledProblem:
         return out
 
     def fuselage_response(self, f: np.ndarray, u: np.ndarray):
-        """Output mean (n_out,) and phasors (N_f, n_out) of the fuselage."""
-        return self.harm.response(self.input_coefficients(f, u),
-                                  static_offset=self.fixed_trim is not None)
+        """Output mean (n_out,) and phasors (N_f, n_out) of the fuselage (the mean times
+        :attr:`static_scale`)."""
+        mean, ph = self.harm.response(self.input_coefficients(f, u),
+                                      static_offset=self.fixed_trim is not None)
+        if self.static_scale != 1.0:
+            mean = self.static_scale * mean
+        return mean, ph
 
     def states(self, c: np.ndarray):
         """Blade ``q, q', q''`` at the collocation points, each (N, n_dof)."""

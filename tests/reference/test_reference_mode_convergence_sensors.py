@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from reference import ControlSpec, CoupledOptions, build_case, solve_coupled
+from reference.coupled_hb import default_collocation
 from reference.coupled_plant import coupled_actuator_transfer
 from reference.mode_convergence import CABIN_SENSORS as SENSORS
 from reference.mode_convergence import worst_change
@@ -52,8 +53,10 @@ def _imp_changes(n_blades: int, base_case=None) -> dict[str, float]:
          if f <= 4.0 * n_blades * default.params.Omega / (2.0 * np.pi)]))
     out["4 x Nb/rev"] = _worst_change(solve_coupled(case=small, options=options,
                                                     control=spec).amplitudes(), ref)
+    n_dense = n_blades * (2 * (default_collocation(12, n_blades) // n_blades) + 1)
     for name, opt in (("N_H", CoupledOptions(trim="fixed", n_harmonics=16)),
-                      ("N_f", CoupledOptions(trim="fixed", n_fuselage_harmonics=3))):
+                      ("N_f", CoupledOptions(trim="fixed", n_fuselage_harmonics=3)),
+                      ("collocation", CoupledOptions(trim="fixed", n_points=n_dense))):
         out[name] = _worst_change(solve_coupled(case=default, options=opt,
                                                 control=spec).amplitudes(), ref)
     return out
@@ -63,7 +66,7 @@ def _imp_changes(n_blades: int, base_case=None) -> dict[str, float]:
 def test_reference_imp_sensors_converged_at_the_defaults(case_03):
     changes = _imp_changes(4, case_03)
     assert all(np.isfinite(v) for v in changes.values()), changes
-    for name in ("N_e", "N_e baseline", "N_H", "N_f"):
+    for name in ("N_e", "N_e baseline", "N_H", "N_f", "collocation"):
         assert changes[name] < 1e-3, (name, changes)  # the acceptance: under 0.1 %
     # the former 4 x Nb/rev default was not converged (2.7 %): the test can tell
     assert changes["4 x Nb/rev"] > 10.0 * changes["N_e"], changes
@@ -81,9 +84,8 @@ def test_reference_leg_force_control_converged_in_fuselage_modes(case_03, contro
 @pytest.mark.skipif(os.environ.get("ACSR_SLOW") != "1", reason="opt-in (ACSR_SLOW=1): about 7 s")
 def test_reference_imp_sensors_converged_at_the_defaults_five_blades():
     changes = _imp_changes(5)
-    for name in ("N_e", "N_e baseline", "N_f"):
+    # N_H 12 -> 16 converged since the coupled default collocation for odd Nb is >= 200
+    # points (it was 1.8e-3 on the rotor's 60: docs/reference_hb.md, "Collocation count")
+    for name in ("N_e", "N_e baseline", "N_H", "N_f", "collocation"):
         assert changes[name] < 1e-3, (name, changes)
-    # N_H 12 -> 16 is not converged to 0.1 % for five blades (reverse-flow quadrature,
-    # docs/reference_hb.md): bounded here at its measured level
-    assert changes["N_H"] < 5e-3, changes
     assert changes["4 x Nb/rev"] > 10.0 * changes["N_e"], changes
