@@ -162,7 +162,8 @@ def _case_options(args: argparse.Namespace):
                        max_revs=args.max_revs, min_revs=args.min_revs,
                        confirm=args.confirm, progress=not args.no_progress,
                        plots=not args.no_plots, csv=not args.no_csv,
-                       interface_mass=args.interface_mass)
+                       interface_mass=args.interface_mass,
+                       input_interpolation=args.input_interpolation)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -225,7 +226,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     return 1 if result["failed_cases"] else 0
 
 
-def _add_case_arguments(cmd: argparse.ArgumentParser) -> None:
+def _add_case_arguments(cmd: argparse.ArgumentParser, steady_rtol: float = 2e-3,
+                        max_revs: int = 80) -> None:
     cmd.add_argument("--system", default="dist/acsr_bo105.ssp",
                      help="helicopter system file (default dist/acsr_bo105.ssp, from `acsr build`)")
     cmd.add_argument("--blades", type=int, default=4, help="number of blades (default 4)")
@@ -239,6 +241,11 @@ def _add_case_arguments(cmd: argparse.ArgumentParser) -> None:
     cmd.add_argument("--interface-mass", default=None, choices=["instantaneous", "rigid"],
                      help="where the rotor/airframe interface is cut (default: as the system "
                      "file binds the Rotor, rigid; see docs/interface.md)")
+    cmd.add_argument("--input-interpolation", default="auto", choices=["auto", "ramp", "hold"],
+                     help="how Rotor and Fuselage interpolate their coupled inputs over a step: "
+                     "ramp (linear to the step-end value, second order; needs --algorithm "
+                     "iterative), hold (first order); default auto: ramp with the iterative "
+                     "scheme (docs/running.md)")
     cmd.add_argument("--accelerator", default="newton",
                      choices=["iqn-ils", "aitken", "newton"],
                      help="iterative scheme's accelerator (default newton: fixed interface "
@@ -248,11 +255,12 @@ def _add_case_arguments(cmd: argparse.ArgumentParser) -> None:
                      "5-blade rotor's Nb/rev loads are 1e-3 of the mean loads)")
     cmd.add_argument("--max-iterations", type=int, default=50,
                      help="iterative scheme: iterations per step (default 50)")
-    cmd.add_argument("--steady-rtol", type=float, default=2e-3,
+    cmd.add_argument("--steady-rtol", type=float, default=steady_rtol,
                      help="steady state: relative change and extrapolated error of the Nb/rev "
-                     "phasors (default 2e-3)")
-    cmd.add_argument("--max-revs", type=int, default=80,
-                     help="revolutions per phase at most (default 80; then: not converged)")
+                     f"phasors (default {steady_rtol:g})")
+    cmd.add_argument("--max-revs", type=int, default=max_revs,
+                     help=f"revolutions per phase at most (default {max_revs}; then: not "
+                     "converged)")
     cmd.add_argument("--min-revs", type=int, default=24,
                      help="revolutions per phase at least (default 24: a slow transient can "
                      "hide beneath a faster one in the first revolutions, docs/running.md)")
@@ -301,7 +309,8 @@ def _cmd_stability(args: argparse.Namespace) -> int:
     controller = _stability_controller(args.controller, args.step_deg)
     run_stability(args.mu, args.split, args.algorithm, args.step_deg, controller,
                   out=args.out, plots=not args.no_plots,
-                  newton_iterations=args.newton_iterations)
+                  newton_iterations=args.newton_iterations,
+                  input_interpolation=args.input_interpolation)
     return 0
 
 
@@ -328,6 +337,9 @@ def _add_stability_parser(sub) -> None:
     cmd.add_argument("--newton-iterations", type=int, default=30,
                      help="iterative: interface corrections per step at most, 1..50 (default "
                      "30: converged to 1e-11; 1: one Newton correction)")
+    cmd.add_argument("--input-interpolation", default="hold", choices=["hold", "ramp"],
+                     help="iterative: coupled inputs held over the step (default) or ramped "
+                     "linearly to the step-end value, as the FMUs with input_interpolation = 1")
     cmd.add_argument("--no-plots", action="store_true", help="no PNG")
     cmd.set_defaults(func=_cmd_stability)
 # --- end acsr stability ---------------------------------------------------------------------
@@ -449,7 +461,9 @@ def build_parser() -> argparse.ArgumentParser:
     verify.add_argument("--jobs", type=int, default=1,
                         help="worker processes of the co-simulation cases (default 1)")
     verify.add_argument("--out", default="out/verify", help="results folder (default out/verify)")
-    _add_case_arguments(verify)
+    # the 1 % rule judges amplitudes down to 1 % of their family's largest: the steady state
+    # must be 100 times tighter than a run's default (docs/verify_imp.md section 10)
+    _add_case_arguments(verify, steady_rtol=2e-5, max_revs=300)
     verify.set_defaults(func=_cmd_verify)
 
     # issue 8: `acsr report` and `acsr study` (orchestrator/report/commands.py)

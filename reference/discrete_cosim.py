@@ -67,6 +67,7 @@ __all__ = [
 SPLITS = ("rigid", "instantaneous")
 ALGORITHMS = ("jacobi", "gauss-seidel", "iterative")
 ORDERS = ("rotor-first", "fuselage-first")
+INTERPOLATIONS = ("hold", "ramp")
 HUB_ACC = slice(12, 18)
 
 
@@ -203,6 +204,11 @@ class DiscreteCosim:
         scheme) or 1 (the master's linear extrapolation to the step midpoint: from the last two
         samples ``1.5 y_k - 0.5 y_k-1``, or ``(y_k + y_k+1) / 2`` for an input from a unit
         already stepped), applied to the hub kinematics and the hub loads.
+    input_interpolation : {"hold", "ramp"}
+        ``"iterative"``: inputs held over the step (``"hold"``, FMI's default) or, as the FMUs
+        with ``input_interpolation = 1`` do, linear from the previous step's value to the
+        step-end value (``"ramp"``: the rotor's hub kinematics and the fuselage's hub loads;
+        the actuator commands stay held); ``"ramp"`` with the explicit schemes is refused.
     hub_substeps, hub_integrate : int, bool
         Experiment on the rotor side (not what the Rotor FMU does): the rotor step split into
         ``hub_substeps`` calls (1..16), the hub kinematics held (``False``) or integrated
@@ -213,7 +219,7 @@ class DiscreteCosim:
     def __init__(self, case: DiscreteCase, step_deg: float = 2.0, algorithm: str = "jacobi",
                  order: str = "rotor-first", controller=None, newton_iterations: int = 30,
                  tol: float = 1e-11, extrapolation: int = 0, hub_substeps: int = 1,
-                 hub_integrate: bool = False):
+                 hub_integrate: bool = False, input_interpolation: str = "hold"):
         if algorithm not in ALGORITHMS:
             raise DiscreteInputError(f"algorithm = {algorithm!r} is not one of "
                                      f"{', '.join(ALGORITHMS)}")
@@ -229,6 +235,11 @@ class DiscreteCosim:
             raise DiscreteInputError(f"extrapolation = {extrapolation!r} is outside the valid "
                                      "set 0, 1 (1 with jacobi or gauss-seidel only)")
         self.extrapolation = int(extrapolation)
+        if input_interpolation not in INTERPOLATIONS or (
+                input_interpolation == "ramp" and algorithm != "iterative"):
+            raise DiscreteInputError(f"input_interpolation = {input_interpolation!r} is outside "
+                                     "the valid set hold, ramp (ramp with iterative only)")
+        self.ramp = input_interpolation == "ramp"
         if not (isinstance(hub_substeps, int) and 1 <= hub_substeps <= 16):
             raise DiscreteInputError(f"hub_substeps = {hub_substeps!r} is outside the valid "
                                      "range 1..16")
@@ -279,10 +290,10 @@ class DiscreteCosim:
             self.slices[name] = slice(k, k + n)
             k += n
         self.n = k
-        # exact fuselage feed-through: hub outputs per unit held hub load (iterative scheme)
-        # exact fuselage feed-through of the held hub loads into the hub outputs at the step
-        # end (iterative scheme): C Bd + D
-        self._d_hub_f = (ss.C[self.i_hub] @ self.fus.Bd + ss.D[self.i_hub])[:, :6]
+        # exact fuselage feed-through of the step-end hub loads into the hub outputs at the
+        # step end (iterative scheme): C Bd + D held, C B1 + D ramped (start value fixed)
+        b_end = self.fus.B1 if self.ramp else self.fus.Bd
+        self._d_hub_f = (ss.C[self.i_hub] @ b_end + ss.D[self.i_hub])[:, :6]
         self._rotor_jac = None
         #: iterative scheme: steps whose interface did not converge to the tolerance
         self.unconverged_steps = 0
@@ -332,7 +343,8 @@ class DiscreteCosim:
         st = self.rotor.get_state()
         st = SimulatorState(st.time, float(psi), s[sl["q"]].reshape(nb, nd),
                             s[sl["qd"]].reshape(nb, nd), st.qdd, st.blade_hub_loads,
-                            np.array(s[sl["F"]]), st.hub)
+                            np.array(s[sl["F"]]),
+                            np.array(s[sl["hub"]]) if self.ramp else st.hub)
         self.rotor.set_state(st)
         self.fus.set_state({"x": np.array(s[sl["x"]]), "time": self.fus.time})
         self.F = np.array(s[sl["F"]])
@@ -355,7 +367,11 @@ class DiscreteCosim:
         u = np.empty(len(self.ss.inputs))
         u[:6] = F
         u[self.i_act] = act
-        return np.array(self.fus.step(u, u))
+        if not self.ramp:
+            return np.array(self.fus.step(u, u))
+        u0 = np.array(u)
+        u0[:6] = self.F  # the previous step's hub loads: linear from them to F
+        return np.array(self.fus.step(u0, u))
 
     def step(self) -> None:
         """One communication step of the chosen scheme (the master's, with the cores)."""
@@ -413,7 +429,7 @@ class DiscreteCosim:
         h = np.array(hub0)
         for it in range(max_iter + 1):
             self.rotor.set_state(r0)
-            F = self.rotor.step(self.dt, np.ascontiguousarray(h))
+            F = self.rotor.step(self.dt, np.ascontiguousarray(h), ramp=self.ramp)
             self.fus.set_state({"x": x0, "time": t0})
             y = self._fuselage(F, act)
             r = y[self.i_hub] - h
@@ -440,7 +456,7 @@ class DiscreteCosim:
                 h = np.array(hub0)
                 h[j] += sign * d
                 self.rotor.set_state(r0)
-                out.append(self.rotor.step(self.dt, h))
+                out.append(self.rotor.step(self.dt, h, ramp=self.ramp))
             J[:, j] = (out[0] - out[1]) / (2 * d)
         self.rotor.set_state(r0)
         return J
@@ -722,7 +738,8 @@ def describe_modes(cosim: DiscreteCosim, orbit: np.ndarray, J: np.ndarray) -> tu
 def discrete_stability(case: DiscreteCase, algorithm: str = "jacobi", step_deg: float = 2.0,
                        controller=None, order: str = "rotor-first",
                        s0: np.ndarray | None = None, newton_iterations: int = 30,
-                       extrapolation: int = 0) -> DiscreteStability:
+                       extrapolation: int = 0, input_interpolation: str = "hold"
+                       ) -> DiscreteStability:
     """Periodic orbit and multipliers of the discrete co-simulation map.
 
     Parameters
@@ -738,9 +755,11 @@ def discrete_stability(case: DiscreteCase, algorithm: str = "jacobi", step_deg: 
         ``"iterative"``: interface corrections per step at most (1: one Newton correction).
     extrapolation : int
         0 or 1, as :class:`DiscreteCosim`.
+    input_interpolation : {"hold", "ramp"}
+        As :class:`DiscreteCosim`.
     """
     cosim = _make_cosim(case, algorithm, step_deg, controller, order, newton_iterations,
-                        extrapolation)
+                        extrapolation, input_interpolation)
     orbit, J, its = periodic_orbit(cosim, s0)
     modes = describe_modes(cosim, orbit, J)
     name = "none" if controller is None else type(controller).__name__
@@ -749,13 +768,14 @@ def discrete_stability(case: DiscreteCase, algorithm: str = "jacobi", step_deg: 
 
 
 def _make_cosim(case, algorithm, step_deg, controller, order="rotor-first",
-                newton_iterations: int = 30, extrapolation: int = 0) -> DiscreteCosim:
+                newton_iterations: int = 30, extrapolation: int = 0,
+                input_interpolation: str = "hold") -> DiscreteCosim:
     ctrl = None
     if controller is not None:
         dt = math.radians(float(step_deg)) / float(case.params.Omega)
         ctrl = controller.for_step(dt)
     return DiscreteCosim(case, step_deg, algorithm, order, ctrl, newton_iterations,
-                         extrapolation=extrapolation)
+                         extrapolation=extrapolation, input_interpolation=input_interpolation)
 
 
 # --------------------------------------------------------------------------- continuous

@@ -62,7 +62,8 @@ def _pairing(discrete, floquet, max_decay: float) -> dict[int, object]:
 def run_stability(mu: float = 0.3, split: str = "rigid", algorithm: str = "jacobi",
                   step_deg: float = 2.0, controller=None, out: str | Path | None = None,
                   max_decay_per_s: float = 20.0, table_max_decay_per_s: float = 5.0,
-                  plots: bool = True, echo=print, newton_iterations: int = 30) -> dict:
+                  plots: bool = True, echo=print, newton_iterations: int = 30,
+                  input_interpolation: str = "hold") -> dict:
     """Discrete exponents vs Floquet for one configuration; print, write CSV and PNG.
 
     Parameters
@@ -83,6 +84,9 @@ def run_stability(mu: float = 0.3, split: str = "rigid", algorithm: str = "jacob
         Terminal table: the same with this limit [1/s].
     newton_iterations : int
         ``"iterative"``: interface corrections per step at most (1: one Newton correction).
+    input_interpolation : {"hold", "ramp"}
+        ``"iterative"``: inputs held over the step or ramped to the step-end value
+        (:class:`reference.discrete_cosim.DiscreteCosim`).
     """
     if split not in SPLITS:
         raise DiscreteInputError(f"split = {split!r} is not one of {', '.join(SPLITS)}")
@@ -101,7 +105,8 @@ def run_stability(mu: float = 0.3, split: str = "rigid", algorithm: str = "jacob
     t_floquet = time.perf_counter() - t0
     t0 = time.perf_counter()
     disc = discrete_stability(case, algorithm, step_deg, controller,
-                              newton_iterations=newton_iterations)
+                              newton_iterations=newton_iterations,
+                              input_interpolation=input_interpolation)
     t_disc = time.perf_counter() - t0
     pairs = _pairing(disc, floquet, max_decay_per_s)
     rows = []
@@ -132,6 +137,7 @@ def run_stability(mu: float = 0.3, split: str = "rigid", algorithm: str = "jacob
             "floquet_frequency_per_rev": fm.frequency_per_rev,
             "floquet_decay_rate_per_s": fm.decay_rate_per_s})
     result = {"mu": float(mu), "split": split, "algorithm": algorithm,
+              "input_interpolation": input_interpolation,
               "step_deg": float(step_deg),
               "controller": "none" if controller is None else type(controller).__name__,
               "rows": rows, "discrete": disc, "floquet": floquet,
@@ -156,7 +162,9 @@ def format_table(result: dict, max_decay_per_s: float = 5.0) -> str:
     its Floquet partner."""
     disc = result["discrete"]
     lines = [f"discrete co-simulation map vs Floquet: mu = {result['mu']:g}, split "
-             f"{result['split']}, {result['algorithm']}, h = {result['step_deg']:g} deg, "
+             f"{result['split']}, {result['algorithm']}"
+             f"{' (inputs ramped)' if result.get('input_interpolation') == 'ramp' else ''}, "
+             f"h = {result['step_deg']:g} deg, "
              f"controller {result['controller']}",
              f"unstable multipliers: {len(disc.unstable)} (largest |lambda| over 2 pi/Nb = "
              f"{max(abs(m.multiplier) for m in disc.modes):.4f}); Newton "

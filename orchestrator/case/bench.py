@@ -159,7 +159,7 @@ def measure_case(system: str | Path, folder: str | Path, mu: float = 0.3,
 
     from .description import CONTROLLER
     from .prepare import write_case_system
-    from .runner import CaseOptions, case_setup, rotor_interface_values
+    from .runner import CaseOptions, case_setup, fuselage_interface_values, rotor_interface_values
 
     options = CaseOptions(mu=mu, controller=controller, progress=False, plots=False,
                           csv=False)
@@ -169,7 +169,8 @@ def measure_case(system: str | Path, folder: str | Path, mu: float = 0.3,
     t0 = time.perf_counter()
     case_ssp, resolved, _ = write_case_system(system, folder, mu, setup.nb, controller,
                                               setup.step,
-                                              rotor_values=rotor_interface_values(options))
+                                              rotor_values=rotor_interface_values(options),
+                                              fuselage_values=fuselage_interface_values(options))
     prepare_s = time.perf_counter() - t0
     rev = setup.rev_time
     result = {"mu": mu, "controller": resolved.name, "algorithm": options.algorithm,

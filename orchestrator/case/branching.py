@@ -59,6 +59,7 @@ from .runner import (
     controller_for_blades,
     disabled_controller_blades,
     finish_summary,
+    fuselage_interface_values,
     recorded_run,
     report_phases,
     rotor_interface_values,
@@ -199,7 +200,8 @@ def run_branched_case(system_path: str | Path, out: str | Path, controllers: Seq
     base_dir.mkdir(exist_ok=True)
     base_ssp, _, trim = write_case_system(system_path, base_dir, options.mu, nb, "none",
                                           setup.step,
-                                          rotor_values=rotor_interface_values(options))
+                                          rotor_values=rotor_interface_values(options),
+                                          fuselage_values=fuselage_interface_values(options))
     disabled_nb = disabled_controller_blades(base_ssp, nb)
     ready = {}
     for label, resolved in resolved_ready.items():

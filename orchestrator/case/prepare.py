@@ -111,7 +111,8 @@ def resolve_controller(name: str, system: SystemStructure, system_path: Path
 
 
 def write_case_system(system_path: str | Path, out: str | Path, mu: float, blades: int,
-                      controller: str, step: float, rotor_values: dict | None = None
+                      controller: str, step: float, rotor_values: dict | None = None,
+                      fuselage_values: dict | None = None
                       ) -> tuple[Path, ResolvedController, dict]:
     """Check everything, trim the rotor, write the case SSP.
 
@@ -132,6 +133,9 @@ def write_case_system(system_path: str | Path, out: str | Path, mu: float, blade
     rotor_values : dict, optional
         Further Rotor parameter values bound in the case (e.g. ``{"interface_mass": 2}``),
         applied to its initialisation here too.
+    fuselage_values : dict, optional
+        Further Fuselage parameter values bound in the case (e.g.
+        ``{"input_interpolation": 1}``).
 
     Returns
     -------
@@ -157,6 +161,7 @@ def write_case_system(system_path: str | Path, out: str | Path, mu: float, blade
             elif comp.name == FUSELAGE:
                 values["Nb"] = blades
                 values.update({n: trim[n] for n in (*TRIM_LOADS, *IMASS)})
+                values.update(fuselage_values or {})
             elif comp.name == CONTROLLER:
                 values.update({"enabled": False, "Nb": blades, "dt": float(step)})
                 if resolved.record is not None:

@@ -47,11 +47,48 @@ STEPS_PER_REV = 180
 INTERFACE_MASS_FLAGS: dict[str, int] = {"instantaneous": 1, "rigid": 2}
 
 
+#: ``CaseOptions.input_interpolation`` values (``auto``: ``ramp`` with the iterative scheme)
+INPUT_INTERPOLATIONS = ("auto", "ramp", "hold")
+#: Largest communication step [deg of azimuth] at which ``auto`` ramps: the ramped iterative
+#: coupling was measured stable at 2 and 2.5 deg (every multiplier of the discrete map inside
+#: the unit circle, its exponents Floquet's to 3 digits) and divergent at 3 and 4.5 deg, where
+#: the hold is still stable (docs/cosim_stability.md, "Ramped inputs").
+RAMP_MAX_STEP_DEG = 2.5
+
+
+def resolved_input_interpolation(options: CaseOptions) -> str:
+    """``"ramp"`` or ``"hold"``: how Rotor and Fuselage interpolate their coupled inputs.
+
+    ``auto`` is ``ramp`` with the iterative scheme at steps up to :data:`RAMP_MAX_STEP_DEG`
+    (the iterative master sets every input to its converged step-end value before the step,
+    so a ramp from the previous step's value is a trapezoidal-like, second-order coupling) and
+    ``hold`` otherwise (an explicit scheme's step-start inputs a ramp would delay by one step;
+    coarser steps diverge with the ramp).  ``options.steps_per_rev`` must be final
+    (:func:`case_setup` sets it from ``options.step``).
+    """
+    choice = options.input_interpolation
+    if choice == "auto":
+        fine = 360.0 / options.steps_per_rev <= RAMP_MAX_STEP_DEG * (1.0 + 1e-9)
+        return "ramp" if options.algorithm == "iterative" and fine else "hold"
+    return choice
+
+
+def _interpolation_flag(options: CaseOptions) -> dict[str, int]:
+    return {"input_interpolation": 1 if resolved_input_interpolation(options) == "ramp" else 0}
+
+
 def rotor_interface_values(options: CaseOptions) -> dict[str, int]:
-    """Rotor parameter values implied by ``options.interface_mass`` (empty: as bound)."""
-    if options.interface_mass is None:
-        return {}
-    return {"interface_mass": INTERFACE_MASS_FLAGS[options.interface_mass]}
+    """Rotor parameter values implied by ``options.interface_mass`` (None: as bound) and
+    ``options.input_interpolation``."""
+    values = _interpolation_flag(options)
+    if options.interface_mass is not None:
+        values["interface_mass"] = INTERFACE_MASS_FLAGS[options.interface_mass]
+    return values
+
+
+def fuselage_interface_values(options: CaseOptions) -> dict[str, int]:
+    """Fuselage parameter values implied by ``options.input_interpolation``."""
+    return _interpolation_flag(options)
 
 
 @dataclass
@@ -99,6 +136,16 @@ class CaseOptions:
         mass M_inst); None: as the system file binds the Rotor's ``interface_mass``.  The
         physics does not depend on it (docs/interface.md); the coupling's stability does
         (with M_inst every scheme diverges at 2 deg, docs/cosim_stability.md).
+    input_interpolation : str
+        How Rotor and Fuselage interpolate their coupled inputs over a step (their
+        ``input_interpolation`` parameter): ``"ramp"`` linearly from the previous step's
+        value to the step-end value the iterative master sets (hub kinematics into the
+        Rotor, hub loads into the Fuselage; the actuator commands stay held, the sampled
+        controller's zero-order hold): the coupling is then second order in the step;
+        ``"hold"`` holds them (first order, FMI's default); ``"auto"`` (default): ``ramp``
+        with ``algorithm="iterative"`` at steps up to 2.5 deg (:data:`RAMP_MAX_STEP_DEG`),
+        else ``hold``.  ``ramp`` with an explicit scheme is refused (it would delay the
+        inputs by one step).
     """
 
     mu: float = 0.3
@@ -119,6 +166,7 @@ class CaseOptions:
     csv: bool = True
     extra: dict = field(default_factory=dict)
     interface_mass: str | None = None
+    input_interpolation: str = "auto"
 
     def validate(self) -> None:
         """Raise ValueError naming the option and its range."""
@@ -135,6 +183,13 @@ class CaseOptions:
         if self.interface_mass not in (None, *INTERFACE_MASS_FLAGS):
             raise ValueError(f"interface_mass = {self.interface_mass!r} is not one of "
                              f"{', '.join(INTERFACE_MASS_FLAGS)}")
+        if self.input_interpolation not in INPUT_INTERPOLATIONS:
+            raise ValueError(f"input_interpolation = {self.input_interpolation!r} is not one "
+                             f"of {', '.join(INPUT_INTERPOLATIONS)}")
+        if self.input_interpolation == "ramp" and self.algorithm != "iterative":
+            raise ValueError(f"input_interpolation = 'ramp' needs algorithm = 'iterative' "
+                             f"(got {self.algorithm!r}): an explicit scheme sets step-start "
+                             "inputs, which a ramp would delay by one step")
 
 
 def _write_atomic(path: Path, text: str) -> None:
@@ -502,7 +557,9 @@ def run_case(system_path: str | Path, out: str | Path, options: CaseOptions | No
     out.mkdir(parents=True, exist_ok=True)
     case_ssp, resolved, trim = write_case_system(system_path, out, options.mu, options.blades,
                                                  controller, setup.step,
-                                                 rotor_values=rotor_interface_values(options))
+                                                 rotor_values=rotor_interface_values(options),
+                                                 fuselage_values=fuselage_interface_values(
+                                                     options))
     if controller != options.controller:  # a blade-count variant of a built-in name
         resolved = replace(resolved, name=options.controller.strip().lower())
     disabled_nb = None

@@ -19,10 +19,14 @@ G0 = 9.80665
 HUB_LOAD_KEYS: dict[str, str] = {"hub.Fx": "Fx_N", "hub.Fy": "Fy_N", "hub.Fz": "Fz_N",
                                  "hub.Mx": "Mx_Nm", "hub.My": "My_Nm", "hub.Mz": "Mz_Nm"}
 AXES = ("x", "y", "z")
-#: ``accel_basis`` of a phase block: continuous amplitudes (from the station velocities) or
-#: the Nb/rev DFT of the acceleration samples
+#: ``accel_basis`` of a phase block: continuous amplitudes from the station displacements
+#: (preferred: the held command's staircase aliases least there) or velocities, or the Nb/rev
+#: DFT of the acceleration samples
+ACCEL_CONTINUOUS_DISPLACEMENT = "continuous ((Nb Omega)^2 |displacement phasor|)"
 ACCEL_CONTINUOUS = "continuous (Nb Omega |velocity phasor|)"
 ACCEL_SAMPLES = "samples"
+#: the continuous bases (``accel_basis.startswith("continuous")`` holds for each)
+CONTINUOUS_BASES = (ACCEL_CONTINUOUS_DISPLACEMENT, ACCEL_CONTINUOUS)
 
 
 def contract_load_name(load: str, columns: Mapping[str, np.ndarray]) -> str:
@@ -53,6 +57,20 @@ def monitored_channels() -> tuple[list[str], list[int]]:
     return names, groups
 
 
+def station_motion_basis(columns: Mapping[str, object]):
+    """The best basis of continuous station accelerations that ``columns`` offer.
+
+    Returns ``(accel_basis, column)``: :data:`ACCEL_CONTINUOUS_DISPLACEMENT` when every
+    station has displacement outputs ``<station>.{x,y,z}``, else :data:`ACCEL_CONTINUOUS` with
+    the velocities ``<station>.v{x,y,z}``, else :data:`ACCEL_SAMPLES`; ``column(station,
+    axis)`` names the column to read (the acceleration itself for the samples).
+    """
+    for basis, stem in ((ACCEL_CONTINUOUS_DISPLACEMENT, ""), (ACCEL_CONTINUOUS, "v")):
+        if all(f"{FUSELAGE}.{st}.{stem}{ax}" in columns for st in STATIONS for ax in AXES):
+            return basis, (lambda st, ax, stem=stem: f"{FUSELAGE}.{st}.{stem}{ax}")
+    return ACCEL_SAMPLES, (lambda st, ax: f"{FUSELAGE}.{st}.a{ax}")
+
+
 def phase_block(columns: Mapping[str, np.ndarray], nb: int, omega: float,
                 radius: float) -> dict:
     """One phase block of the summary (``baseline`` or ``controlled``).
@@ -73,12 +91,14 @@ def phase_block(columns: Mapping[str, np.ndarray], nb: int, omega: float,
     -------
     dict
         ``hub_loads_nbrev`` [N, N m] (the contract hub loads, :func:`contract_load_name`),
-        ``accel_nbrev_g`` [g] per station and axis: the continuous Nb/rev amplitude, from
-        the station velocities as ``Nb Omega |V|`` (velocities are continuous when the
-        inputs are held over a step, accelerations jump with the held actuator force and hub
-        loads, so the Nb/rev DFT of acceleration samples is not the vibration's amplitude:
-        docs/verify_imp.md), or of the acceleration samples when the Fuselage has no
-        velocity outputs (``accel_basis`` says which); ``accel_nbrev_samples_g`` the Nb/rev
+        ``accel_nbrev_g`` [g] per station and axis: the continuous Nb/rev amplitude,
+        ``(Nb Omega)^2 |X|`` from the station displacements or ``Nb Omega |V|`` from the
+        velocities (both are continuous when inputs are held over a step; accelerations jump
+        with the held actuator force, so the Nb/rev DFT of acceleration samples is not the
+        vibration's amplitude: docs/verify_imp.md; the displacements alias the held
+        command's staircase ``n/Nb`` times less than the velocities), or of the acceleration
+        samples when the Fuselage has neither (``accel_basis`` says which,
+        :func:`station_motion_basis`); ``accel_nbrev_samples_g`` the Nb/rev
         amplitude of the acceleration samples (what a controller reading them sees),
         ``actuators``
         (``force_N``, ``stroke_m``, ``power_W`` = F Nb Omega W as the paper defines it,
@@ -93,13 +113,14 @@ def phase_block(columns: Mapping[str, np.ndarray], nb: int, omega: float,
     w = nb * omega
     samples = {st: {ax: abs(ph(f"{FUSELAGE}.{st}.a{ax}")) / G0 for ax in AXES}
                for st in STATIONS}
-    continuous = all(f"{FUSELAGE}.{st}.v{ax}" in columns for st in STATIONS for ax in AXES)
-    if continuous:  # j Nb Omega V: the continuous acceleration phasor
-        accel = {st: {ax: abs(continuous_acceleration_phasors(
-            columns[f"{FUSELAGE}.{st}.v{ax}"], nb, omega)) / G0 for ax in AXES}
-            for st in STATIONS}
-    else:  # a fuselage FMU without station velocities: the acceleration samples
+    basis, column = station_motion_basis(columns)
+    if basis == ACCEL_SAMPLES:  # a fuselage FMU without station motion outputs
         accel = samples
+    else:  # -(Nb Omega)^2 X or j Nb Omega V: the continuous acceleration phasor
+        kind = "displacement" if basis == ACCEL_CONTINUOUS_DISPLACEMENT else "velocity"
+        accel = {st: {ax: abs(continuous_acceleration_phasors(
+            columns[column(st, ax)], nb, omega, kind)) / G0 for ax in AXES}
+            for st in STATIONS}
     force, stroke, power, power_mean = [], [], [], []
     for i in range(1, N_ACTUATORS + 1):
         f = ph(f"{FUSELAGE}.act.u{i}")
@@ -117,7 +138,7 @@ def phase_block(columns: Mapping[str, np.ndarray], nb: int, omega: float,
         "hub_loads_nbrev": hub,
         "accel_nbrev_g": accel,
         "accel_nbrev_samples_g": samples,
-        "accel_basis": ACCEL_CONTINUOUS if continuous else ACCEL_SAMPLES,
+        "accel_basis": basis,
         "actuators": {"force_N": force, "stroke_m": stroke, "power_W": power,
                       "power_mean_W": power_mean, "power_total_W": float(sum(power)),
                       "power_mean_total_W": float(sum(power_mean))},

@@ -34,14 +34,14 @@ import math
 import time
 import zipfile
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from .errors import CaseError
 from .prepare import CONTROLLERS
-from .summary import ACCEL_CONTINUOUS
+from .summary import CONTINUOUS_BASES
 
 __all__ = [
     "CSV_COLUMNS",
@@ -193,11 +193,16 @@ class HbResult:
     seconds : dict
         Wall times [s]: ``case``, ``baseline``, ``controlled``, ``floquet_baseline``,
         ``floquet_controlled``.
+    failures : dict
+        Phase -> why the harmonic balance has no solution for it (e.g. the controlled phase
+        beyond the fixed-trim fold, ``reference.SteadyStateFoldError``); its other phases
+        are still compared.
     """
 
     amplitudes: dict[str, dict[str, float]]
     floquet: dict
     seconds: dict[str, float]
+    failures: dict[str, str] = field(default_factory=dict)
 
 
 def load_fmu_controller(fmu: str | Path):
@@ -407,19 +412,27 @@ def solve_reference(mu: float, controller, n_blades: int = 4, floquet: bool = Tr
     base = solve_coupled(case=case, options=options)
     seconds["baseline"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    ctrl = solve_coupled(case=case, options=options, control=spec, initial=base)
+    failures: dict[str, str] = {}
+    try:
+        ctrl = solve_coupled(case=case, options=options, control=spec, initial=base)
+    except _reference_failures() as exc:  # e.g. beyond the fixed-trim fold: baseline only
+        ctrl = None
+        failures["controlled"] = str(exc)
     seconds["controlled"] = time.perf_counter() - t0
     results = {}
     if floquet:
         t0 = time.perf_counter()
         results["baseline"] = floquet_analysis(case, base)
         seconds["floquet_baseline"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        results["controlled"] = floquet_analysis(case, ctrl, controller=controller)
-        seconds["floquet_controlled"] = time.perf_counter() - t0
-    controlled = (sampled_amplitudes(ctrl, sampling, accelerations) if condition == "sampled"
-                  else ctrl.amplitudes())
-    return HbResult({"baseline": base.amplitudes(), "controlled": controlled}, results, seconds)
+        if ctrl is not None:
+            t0 = time.perf_counter()
+            results["controlled"] = floquet_analysis(case, ctrl, controller=controller)
+            seconds["floquet_controlled"] = time.perf_counter() - t0
+    amplitudes = {"baseline": base.amplitudes()}
+    if ctrl is not None:
+        amplitudes["controlled"] = (sampled_amplitudes(ctrl, sampling, accelerations)
+                                    if condition == "sampled" else ctrl.amplitudes())
+    return HbResult(amplitudes, results, seconds, failures)
 
 
 def floquet_rows(mu: float, phase: str, result, max_frequency_per_rev: float = 1.0
@@ -630,6 +643,19 @@ def _communication_step(options, omega: float) -> float:
     return 2.0 * math.pi / omega / steps
 
 
+def _input_interpolation(options) -> str:
+    """``"ramp"`` or ``"hold"``: the coupled inputs' interpolation of the sweep's cases (at the
+    reference rotor speed, which sets the steps per revolution of a ``--step`` in seconds)."""
+    from fmus.rotor.parameters import RotorParameters
+
+    from .runner import CaseOptions, resolved_input_interpolation, steps_per_revolution
+
+    options = options if options is not None else CaseOptions()
+    steps = (steps_per_revolution(options.step, float(RotorParameters().Omega))
+             if options.step is not None else options.steps_per_rev)
+    return resolved_input_interpolation(replace(options, steps_per_rev=int(steps)))
+
+
 def _check_reused_cases(folder: Path, cases, options) -> None:
     """Refuse to reuse a finished case folder that was run with other case options (another
     ``--step``, say): its numbers would be compared as if they were this run's."""
@@ -719,7 +745,7 @@ def run_verify(system: str | Path, out: str | Path, mus: Sequence[float],
             continue
         summary = json.loads(summary_path.read_text())
         basis = summary.get("controlled", summary.get("baseline", {})).get("accel_basis")
-        bases[case.mu] = "continuous" if basis == ACCEL_CONTINUOUS else "samples"
+        bases[case.mu] = "continuous" if basis in CONTINUOUS_BASES else "samples"
         if not summary.get("converged", True):
             notes.append(f"mu = {case.mu:g}: the co-simulation did NOT reach the periodic "
                          "steady state (summary.json converged = false)")
@@ -731,6 +757,10 @@ def run_verify(system: str | Path, out: str | Path, mus: Sequence[float],
             say(f"  FAILED: {exc}")
             continue
         hb_seconds[case.mu] = hb.seconds
+        for phase, why in hb.failures.items():
+            notes.append(f"mu = {case.mu:g}: the harmonic balance has no {phase} solution "
+                         f"({why}); that phase is not compared")
+            say(f"  no {phase} solution: {why}")
         for phase in PHASES:
             if phase in summary and phase in hb.amplitudes:
                 rows += compare_amplitudes(case.mu, phase, flatten_phase_block(summary[phase]),
@@ -744,12 +774,17 @@ def run_verify(system: str | Path, out: str | Path, mus: Sequence[float],
                  "'sampled'); its strokes, actuator forces and hub loads (interface-mass "
                  "term) are compared as samples (sampled_amplitudes), the station "
                  "accelerations as continuous amplitudes on both sides (the co-simulation's "
-                 "from the station velocities) unless a case reports samples "
+                 "from its summaries' accel_basis, the drift-free station displacements when "
+                 "the Fuselage outputs them) unless a case reports samples "
                  "(docs/verify_imp.md)")
     step = options.step if options is not None else None
-    notes.append("co-simulation step: " + (f"{step:g} s" if step else "default 2 deg") +
-                 "; at the default step the co-simulation is first order in the step and known "
-                 "to differ by up to ~5 % (docs/running.md)")
+    interpolation = _input_interpolation(options)
+    notes.append("co-simulation step: " + (f"{step:g} s" if step else "default 2 deg")
+                 + f"; coupled inputs {interpolation}"
+                 + (" (linear to the step-end value: second order in the step)"
+                    if interpolation == "ramp" else
+                    " (held over the step: first order in the step)")
+                 + "; docs/verify_imp.md section 10")
     paths = {"csv": write_verify_csv(rows, out / "verify.csv"),
              "floquet": write_floquet_csv(floquet, out / "floquet.csv"),
              "md": write_verify_md(rows, floquet, out / "verify.md", notes)}

@@ -74,20 +74,27 @@ def _phasors(phase: Phase, names: list[str], which: int,
 
     info = case_info(phase)
     nb = info["Nb"]
-    # station accelerations as continuous phasors j Nb Omega V from the station velocities
-    # (what the summaries report and the controllers regulate), when the CSV has them
+    # station accelerations as continuous phasors (what the summaries report and the
+    # controllers regulate): -(Nb Omega)^2 X from the station displacements, else j Nb Omega V
+    # from the velocities, else (an older CSV) the acceleration samples
     accel = [n.split(".")[0] in STATIONS and n.split(".")[-1] in ("ax", "ay", "az")
              for n in names]
-    cols = [f"Fuselage.{n[:-2]}v{n[-1]}" if a else f"Fuselage.{n}"
-            for n, a in zip(names, accel, strict=True)]
-    try:
-        revs = _last_revolutions(phase, fallback, which, cols, info)
-    except ReportInputError:  # an older CSV without velocities: the acceleration samples
+    revs, kind = None, "samples"
+    for basis, stem in (("displacement", ""), ("velocity", "v")):
+        cols = [f"Fuselage.{n[:-2]}{stem}{n[-1]}" if a else f"Fuselage.{n}"
+                for n, a in zip(names, accel, strict=True)]
+        try:
+            revs = _last_revolutions(phase, fallback, which, cols, info)
+            kind = basis
+            break
+        except ReportInputError:
+            continue
+    if revs is None:
         cols = [f"Fuselage.{n}" for n in names]
         revs = _last_revolutions(phase, fallback, which, cols, info)
         accel = [False] * len(names)
     omega = 2.0 * np.pi / (info["steps_per_rev"] * info["step_s"]) if any(accel) else 0.0
-    return np.array([complex(continuous_acceleration_phasors(revs[c], nb, omega)) if a
+    return np.array([complex(continuous_acceleration_phasors(revs[c], nb, omega, kind)) if a
                      else complex(harmonic_phasors(revs[c], nb))
                      for c, a in zip(cols, accel, strict=True)])
 

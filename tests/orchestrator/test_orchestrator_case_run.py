@@ -77,8 +77,8 @@ def test_orchestrator_case_run_end_to_end(dist, tmp_path):
     assert data.shape[0] == 6 * 180
     last = data[-180:]
     assert np.all(last[:, 1] == 1.0)
-    # accelerations: continuous amplitudes Nb Omega |V| from the station velocities, and the
-    # DFT of the acceleration samples beside them (they differ with the held command)
+    # accelerations: continuous amplitudes (Nb Omega)^2 |X| from the station displacements,
+    # and the DFT of the acceleration samples beside them (they differ with the held command)
     block = summary["controlled"]
     assert block["accel_basis"].startswith("continuous")
     for st, ax in (("pilot", "z"), ("rearcabin", "y"), ("acttip2", "x")):
@@ -86,10 +86,14 @@ def test_orchestrator_case_run_end_to_end(dist, tmp_path):
         spectrum = np.fft.rfft(x) / len(x) * 2
         assert block["accel_nbrev_samples_g"][st][ax] == pytest.approx(
             abs(spectrum[4]) / G0, rel=1e-9)
-        v = last[:, header.index(f"Fuselage.{st}.v{ax} [m/s]")]
-        velocity = np.fft.rfft(v) / len(v) * 2
+        # drift-free: a least-squares fit of a constant, a line and the 4/rev multiples
+        x = last[:, header.index(f"Fuselage.{st}.{ax} [m]")]
+        theta = 2 * np.pi * np.arange(len(x)) / len(x)
+        basis = [np.ones_like(theta), theta] + [f(4 * m * theta) for m in range(1, 23)
+                                                for f in (np.cos, np.sin)]
+        coef = np.linalg.lstsq(np.array(basis).T, x, rcond=None)[0]
         assert block["accel_nbrev_g"][st][ax] == pytest.approx(
-            4 * 44.4 * abs(velocity[4]) / G0, rel=1e-6)
+            (4 * 44.4) ** 2 * abs(coef[2] - 1j * coef[3]) / G0, rel=1e-6)
     # the Fuselage's bound trim loads are the Rotor FMU's own outputs of this run
     fz = data[0, header.index("Rotor.trim.F0z [N]")]
     with zipfile.ZipFile(out / "case.ssp") as archive:

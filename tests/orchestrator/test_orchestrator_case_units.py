@@ -213,3 +213,99 @@ def test_orchestrator_case_interface_mass_option():
         CaseOptions(interface_mass=value).validate()
     with pytest.raises(ValueError, match="interface_mass"):
         CaseOptions(interface_mass="elastic").validate()
+
+
+def test_orchestrator_case_input_interpolation_option():
+    """``CaseOptions.input_interpolation``: auto is ramp with the iterative scheme and hold
+    with the explicit ones; ramp with an explicit scheme, or an unknown value, names the
+    option; both FMUs get the same ``input_interpolation`` flag."""
+    from orchestrator.case.runner import (
+        CaseOptions,
+        fuselage_interface_values,
+        resolved_input_interpolation,
+        rotor_interface_values,
+    )
+
+    assert resolved_input_interpolation(CaseOptions()) == "ramp"
+    assert resolved_input_interpolation(CaseOptions(algorithm="jacobi")) == "hold"
+    assert resolved_input_interpolation(CaseOptions(input_interpolation="hold")) == "hold"
+    # coarser than 2.5 deg the ramped coupling diverges: auto holds there, ramp is honoured
+    assert resolved_input_interpolation(CaseOptions(steps_per_rev=144)) == "ramp"  # 2.5 deg
+    assert resolved_input_interpolation(CaseOptions(steps_per_rev=120)) == "hold"  # 3 deg
+    assert resolved_input_interpolation(CaseOptions(steps_per_rev=120,
+                                                    input_interpolation="ramp")) == "ramp"
+    assert rotor_interface_values(CaseOptions()) == {"input_interpolation": 1}
+    assert rotor_interface_values(CaseOptions(interface_mass="rigid",
+                                              input_interpolation="hold")) == {
+        "input_interpolation": 0, "interface_mass": 2}
+    assert fuselage_interface_values(CaseOptions(algorithm="gauss-seidel")) == {
+        "input_interpolation": 0}
+    for value in ("auto", "ramp", "hold"):
+        CaseOptions(input_interpolation=value).validate()
+    with pytest.raises(ValueError, match="input_interpolation = 'spline'"):
+        CaseOptions(input_interpolation="spline").validate()
+    with pytest.raises(ValueError, match="needs algorithm = 'iterative'"):
+        CaseOptions(input_interpolation="ramp", algorithm="jacobi").validate()
+
+
+def test_orchestrator_case_continuous_accelerations_from_displacements_and_velocities():
+    """A station's acceleration ``a = A cos(w t + p)`` plus a staircase-like high harmonic near
+    the sampling rate: the summary prefers displacement columns, whose amplitude
+    ``(Nb Omega)^2 |X|`` equals ``A`` exactly for the pure harmonic; with a 176/rev
+    disturbance of equal acceleration amplitude ratio the displacement basis aliases
+    (176/4)^2 times less than the acceleration samples and 176/4 times less than the
+    velocities (closed forms of the aliasing at 180 samples per revolution)."""
+    from orchestrator.case.harmonics import continuous_acceleration_phasors
+    from orchestrator.case.summary import (
+        ACCEL_CONTINUOUS,
+        ACCEL_CONTINUOUS_DISPLACEMENT,
+        ACCEL_SAMPLES,
+        station_motion_basis,
+    )
+
+    nb, omega, n = 4, 44.4, 180
+    t = np.arange(n) * 2 * np.pi / omega / n
+    w, wh = nb * omega, (n - nb) * omega  # the 176/rev component aliases onto 4/rev
+    amp, eps = 2.0, 0.01  # m/s^2; the 176/rev acceleration relative to the 4/rev one
+    acc = amp * np.cos(w * t + 0.3) + eps * amp * np.cos(wh * t)
+    vel = amp / w * np.sin(w * t + 0.3) + eps * amp / wh * np.sin(wh * t)
+    dis = -amp / w**2 * np.cos(w * t + 0.3) - eps * amp / wh**2 * np.cos(wh * t)
+    err_a = abs(abs(harmonic_phasors(acc, nb)) - amp)
+    err_v = abs(abs(continuous_acceleration_phasors(vel, nb, omega, "velocity")) - amp)
+    err_x = abs(abs(continuous_acceleration_phasors(dis, nb, omega, "displacement")) - amp)
+    ratio = (n - nb) / nb
+    assert err_a == pytest.approx(eps * amp, rel=0.05)
+    assert err_v == pytest.approx(eps * amp / ratio, rel=0.05)
+    assert err_x == pytest.approx(eps * amp / ratio**2, rel=0.05)
+    with pytest.raises(ValueError, match="kind = 'jerk'"):
+        continuous_acceleration_phasors(dis, nb, omega, "jerk")
+    # the basis the summary picks
+    cols = {f"{FUSELAGE}.{st}.a{ax}": acc for st in STATIONS for ax in "xyz"}
+    assert station_motion_basis(cols)[0] == ACCEL_SAMPLES
+    cols.update({f"{FUSELAGE}.{st}.v{ax}": vel for st in STATIONS for ax in "xyz"})
+    assert station_motion_basis(cols)[0] == ACCEL_CONTINUOUS
+    cols.update({f"{FUSELAGE}.{st}.{ax}": dis for st in STATIONS for ax in "xyz"})
+    basis, column = station_motion_basis(cols)
+    assert basis == ACCEL_CONTINUOUS_DISPLACEMENT and column("pilot", "z") == "Fuselage.pilot.z"
+
+
+def test_orchestrator_case_drift_free_phasor_removes_a_slow_transient():
+    """A periodic signal of 4/rev multiples (with a 176/rev alias) has the plain DFT's phasor
+    to 1e-12; adding a slow exponential transient (decay 0.184 1/s over one revolution of
+    0.14 s, 50 times the 4/rev amplitude) shifts the plain DFT's phasor by several per cent
+    and the drift-free one by under 1e-4 of the amplitude."""
+    from orchestrator.case.harmonics import drift_free_phasors
+
+    n, omega = 180, 44.4
+    t = np.arange(n) * 2 * np.pi / omega / n
+    periodic = (1e-5 * np.cos(4 * omega * t + 0.7) + 3e-6 * np.sin(8 * omega * t)
+                + 1e-7 * np.cos(176 * omega * t) + 2e-6)
+    X = complex(harmonic_phasors(periodic, 4))
+    assert abs(complex(drift_free_phasors(periodic, 4)) - X) < 1e-12 * abs(X)
+    slow = 5e-4 * np.exp(-0.184 * (t + 3.0))
+    plain = complex(harmonic_phasors(periodic + slow, 4))
+    drift_free = complex(drift_free_phasors(periodic + slow, 4))
+    assert abs(plain - X) > 0.02 * abs(X)
+    assert abs(drift_free - X) < 1e-4 * abs(X)
+    with pytest.raises(ValueError, match="harmonic = 50"):
+        drift_free_phasors(periodic, 50)

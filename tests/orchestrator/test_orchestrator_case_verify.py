@@ -189,6 +189,31 @@ def test_verify_run_reuses_finished_cases_and_writes_the_reports(tmp_path, capsy
         run_verify(system, tmp_path / "out", [0.3], reference=reference)
 
 
+def test_verify_compares_the_baseline_when_the_controlled_solution_does_not_exist(tmp_path):
+    """Beyond the fixed-trim fold (mu = 0.4, docs/reference_hb.md) the harmonic balance has
+    no controlled solution: the baseline is still compared and the reason is a note."""
+    system = tmp_path / "dist" / "acsr_bo105.ssp"
+    system.parent.mkdir()
+    system.write_bytes(b"not opened: every case is finished")
+    (system.parent / "ImpController.fmu").write_bytes(b"not opened either")
+    case = tmp_path / "out" / "cases" / "mu0.400_imp"
+    case.mkdir(parents=True)
+    block = _synthetic_block()
+    (case / "summary.json").write_text(json.dumps(
+        {"converged": False, "baseline": block, "controlled": _synthetic_block(0.5)}))
+
+    def reference(mu: float) -> HbResult:
+        return HbResult({"baseline": flatten_phase_block(block)}, {}, {"baseline": 0.1},
+                        {"controlled": "the fixed-trim solution branch folds at s = 0.98"})
+
+    result = run_verify(system, tmp_path / "out", [0.4], reference=reference)
+    assert {r.phase for r in result["rows"]} == {"baseline"}
+    assert len(result["rows"]) == len(flatten_phase_block(block))
+    md = (tmp_path / "out" / "verify.md").read_text()
+    assert "no controlled solution (the fixed-trim solution branch folds" in md
+    assert "did NOT reach the periodic steady state" in md
+
+
 @pytest.mark.parametrize("argv, message", [
     (["--mu", "0.4:0.1:0.05"], "need START <= STOP and STEP > 0"),
     (["--mu", "0.1:0.4:0"], "need START <= STOP and STEP > 0"),
