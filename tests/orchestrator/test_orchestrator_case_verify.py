@@ -150,18 +150,25 @@ def test_verify_markdown_has_summary_checks_and_floquet_table(tmp_path):
         assert tuple(next(csv.reader(handle))) == FLOQUET_COLUMNS
 
 
-def test_verify_run_reuses_finished_cases_and_writes_the_reports(tmp_path, capsys):
-    """The whole command logic with a finished case folder (reused, nothing simulated) and a
-    stand-in for the harmonic balance."""
+def _finished_case(tmp_path, name: str, converged: bool):
+    """A stand-in system file and controller FMU (never opened) and one finished case folder
+    ``out/cases/<name>`` with synthetic baseline and controlled blocks; (system, case, block)."""
     system = tmp_path / "dist" / "acsr_bo105.ssp"
     system.parent.mkdir()
     system.write_bytes(b"not opened: every case is finished")
     (system.parent / "ImpController.fmu").write_bytes(b"not opened either")
-    case = tmp_path / "out" / "cases" / "mu0.300_imp"
+    case = tmp_path / "out" / "cases" / name
     case.mkdir(parents=True)
     block = _synthetic_block()
     (case / "summary.json").write_text(json.dumps(
-        {"converged": True, "baseline": block, "controlled": _synthetic_block(0.5)}))
+        {"converged": converged, "baseline": block, "controlled": _synthetic_block(0.5)}))
+    return system, case, block
+
+
+def test_verify_run_reuses_finished_cases_and_writes_the_reports(tmp_path, capsys):
+    """The whole command logic with a finished case folder (reused, nothing simulated) and a
+    stand-in for the harmonic balance."""
+    system, case, block = _finished_case(tmp_path, "mu0.300_imp", converged=True)
     calls = []
 
     def reference(mu: float) -> HbResult:
@@ -192,15 +199,7 @@ def test_verify_run_reuses_finished_cases_and_writes_the_reports(tmp_path, capsy
 def test_verify_compares_the_baseline_when_the_controlled_solution_does_not_exist(tmp_path):
     """Beyond the fixed-trim fold (mu = 0.4, docs/reference_hb.md) the harmonic balance has
     no controlled solution: the baseline is still compared and the reason is a note."""
-    system = tmp_path / "dist" / "acsr_bo105.ssp"
-    system.parent.mkdir()
-    system.write_bytes(b"not opened: every case is finished")
-    (system.parent / "ImpController.fmu").write_bytes(b"not opened either")
-    case = tmp_path / "out" / "cases" / "mu0.400_imp"
-    case.mkdir(parents=True)
-    block = _synthetic_block()
-    (case / "summary.json").write_text(json.dumps(
-        {"converged": False, "baseline": block, "controlled": _synthetic_block(0.5)}))
+    system, _, block = _finished_case(tmp_path, "mu0.400_imp", converged=False)
 
     def reference(mu: float) -> HbResult:
         return HbResult({"baseline": flatten_phase_block(block)}, {}, {"baseline": 0.1},
