@@ -222,7 +222,7 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     if not Path(args.system).is_file():
         raise UserError(f"system file '{args.system}' does not exist (run `acsr build` first)")
     result = run_verify(args.system, args.out, mus, controller=args.controller, jobs=args.jobs,
-                        options=_case_options(args))
+                        options=_case_options(args), retrim=args.retrim)
     return 1 if result["failed_cases"] else 0
 
 
@@ -461,6 +461,12 @@ def build_parser() -> argparse.ArgumentParser:
     verify.add_argument("--jobs", type=int, default=1,
                         help="worker processes of the co-simulation cases (default 1)")
     verify.add_argument("--out", default="out/verify", help="results folder (default out/verify)")
+    verify.add_argument("--retrim", action="store_true",
+                        help="hold the rotor controls at the coupled trim with the controller "
+                        "on (the Fuselage balancing its mean loads), one case per mu, and "
+                        "compare at the controls the Rotor held: the controlled comparison "
+                        "where the isolated trim's steady state does not exist (mu = 0.4; "
+                        "docs/verify_imp.md section 10)")
     # the 1 % rule judges amplitudes down to 1 % of their family's largest: the steady state
     # must be 100 times tighter than a run's default (docs/verify_imp.md section 10)
     _add_case_arguments(verify, steady_rtol=2e-5, max_revs=300)

@@ -13,7 +13,9 @@ Trim modes (``CoupledOptions.trim``):
 * ``"fixed"``: the controls, attitude and inflow are held at the isolated-rotor trim (what the
   Rotor FMU does after its trim at initialisation), the fuselage's trim balance cancels the
   isolated trim's mean loads, and the suspension takes the difference as a static deflection:
-  the co-simulation's set-up.
+  the co-simulation's set-up.  ``CoupledOptions.fixed_trim`` holds another trim vector instead
+  (e.g. the controls a re-trimmed co-simulation flies with, docs/verify_imp.md section 10);
+  the fuselage's balance stays the isolated trim's.
 """
 
 from __future__ import annotations
@@ -138,6 +140,9 @@ class CoupledOptions:
         Fuselage elastic modes N_e (None: the fuselage default).
     trim : {"coupled", "fixed"}
         See the module docstring.
+    fixed_trim : tuple of 6 float or None
+        ``trim="fixed"`` only: the held ``(lambda, theta0, theta1c, theta1s, alphaR, phiS)``
+        [-, rad]; None: the isolated-rotor trim.
     tol : float
         Required norm of the scaled residual [-].
     max_evaluations : int
@@ -151,6 +156,7 @@ class CoupledOptions:
     trim: str = "coupled"
     tol: float = 1e-9
     max_evaluations: int = 200
+    fixed_trim: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.n_harmonics, int) and 4 <= self.n_harmonics <= 32):
@@ -163,6 +169,13 @@ class CoupledOptions:
         if self.trim not in ("coupled", "fixed"):
             raise ReferenceInputError(f"trim = {self.trim!r} is outside the valid set 'coupled', "
                                  "'fixed'")
+        if self.fixed_trim is not None:
+            values = tuple(float(v) for v in self.fixed_trim)
+            if self.trim != "fixed" or len(values) != 6 or not all(np.isfinite(values)):
+                raise ReferenceInputError(
+                    f"fixed_trim = {self.fixed_trim!r} is not valid: 6 finite values "
+                    "(lambda, theta0, theta1c, theta1s, alphaR, phiS) with trim = 'fixed'")
+            object.__setattr__(self, "fixed_trim", values)
         if not (0.0 < self.tol <= 1e-4):
             raise ReferenceInputError(f"tol = {self.tol!r} is outside the valid range (0, 1e-4]")
 
@@ -497,7 +510,10 @@ def make_problem(case: ReferenceCase, options: CoupledOptions,
     n_pts = options.n_points or default_collocation(options.n_harmonics, params.Nb)
     while n_pts <= 2 * options.n_fuselage_harmonics * params.Nb:
         n_pts += params.Nb
-    fixed = case.isolated.trim_vector if options.trim == "fixed" else None
+    fixed = None
+    if options.trim == "fixed":
+        fixed = (case.isolated.trim_vector if options.fixed_trim is None
+                 else np.array(options.fixed_trim, dtype=float))
     return CoupledProblem(case.model, params, FlightCondition, harm, options.n_harmonics,
                           n_pts, fixed, spec, interface_mass=case.interface_mass)
 

@@ -109,6 +109,7 @@ REAL_PARAMETERS: dict[str, tuple[str, str]] = {
     "theta1c": ("rad", "lateral cyclic pitch (cos psi), used when trim is false"),
     "theta1s": ("rad", "longitudinal cyclic pitch (sin psi), used when trim is false"),
     "alphaR": ("rad", "disk tilt, > 0 nose down (forward), used when trim is false"),
+    "phiS": ("rad", "roll, > 0 right side down, used when trim is false"),
     "gravity": ("m/s2", "gravitational acceleration"),
 }
 
@@ -174,7 +175,7 @@ _TRIM_CONTROLS: tuple[tuple[str, str, str], ...] = (
     ("trim.theta1c", "rad", "lateral cyclic pitch (cos psi)"),
     ("trim.theta1s", "rad", "longitudinal cyclic pitch (sin psi)"),
     ("trim.alphaR", "rad", "disk tilt, > 0 nose down (forward)"),
-    ("trim.phiS", "rad", "roll, > 0 right side down (0 with fixed controls)"),
+    ("trim.phiS", "rad", "roll, > 0 right side down (the parameter phiS with fixed controls)"),
     ("trim.lambda", "1", "total inflow ratio, > 0 down through the disk"),
 )
 _IMASS_PARAMETERS = ("Nb", "R", "sigma", "lock", "lift_slope", "lock_air_density", "km_nd",
@@ -246,7 +247,8 @@ class RotorAdapter(AcsrSlave):
             physics.append(name)
         self.declare_boolean("trim", causality="parameter", start=_DEFAULTS.trim,
                              description="propulsive trim at initialisation (true) or fixed "
-                                         "controls theta0, theta1c, theta1s, alphaR (false)")
+                                         "controls theta0, theta1c, theta1s, alphaR, phiS "
+                                         "(false)")
         physics.append("trim")
         self.declare_integer("interface_mass", causality="parameter", start=2, min=1, max=2,
                              description="interface mass added back to hub.* and output in "

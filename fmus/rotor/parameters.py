@@ -51,6 +51,7 @@ _FLOAT_RANGES: dict[str, tuple[float, float, bool, bool]] = {
     "theta1c": (-0.6, 0.6, True, True),
     "theta1s": (-0.6, 0.6, True, True),
     "alphaR": (-0.6, 0.6, True, True),
+    "phiS": (-0.6, 0.6, True, True),
     "gravity": (0.0, 100.0, True, True),
 }
 
@@ -120,6 +121,9 @@ class RotorParameters:
         Collective and cyclic pitch used when ``trim`` is False [rad].
     alphaR : float
         Disk tilt used when ``trim`` is False [rad] (sign: see docs/rotor_trim.md).
+    phiS : float
+        Roll used when ``trim`` is False [rad], > 0 right side down (0: the fixed-control
+        solution of earlier versions; a propulsive trim's ``phiS`` reproduces that trim).
     gravity : float
         Gravitational acceleration [m/s^2].
     """
@@ -153,6 +157,7 @@ class RotorParameters:
     theta1c: float = 0.0
     theta1s: float = 0.0
     alphaR: float = 0.0
+    phiS: float = 0.0
     gravity: float = 9.80665
     lock_air_density: float = 1.225
 

@@ -38,9 +38,9 @@ the blades' weight, so the airframe's own weight is ``W_a = W - W_b`` with
 blades' weight added back).  The torque ``Mz`` is taken by a pure yaw couple (the paper has no
 tail rotor): no yaw equation.  Forces are scaled by W and moments by W R in the residual.
 
-Fixed controls (``params.trim`` False): theta0, theta1c, theta1s and alphaR are given,
-``phiS = 0``, and the unknowns are the blade coefficients and ``lambda`` (the same Glauert
-equation).
+Fixed controls (``params.trim`` False): theta0, theta1c, theta1s, alphaR and the roll phiS
+(default 0) are given, and the unknowns are the blade coefficients and ``lambda`` (the same
+Glauert equation); a propulsive trim's controls and roll, held, give that trim back.
 
 Jacobian of the coupled system: the blade block is the linearisation of
 :class:`.harmonic_balance.BladeResidual`; the columns of the six trim variables are central
@@ -261,7 +261,7 @@ class TrimResult:
     alphaR : float
         Disk tilt, positive forward [rad].
     phiS : float
-        Roll, positive right side down [rad] (0 with fixed controls).
+        Roll, positive right side down [rad] (``params.phiS`` with fixed controls).
     inflow : float
         Total inflow ratio ``lambda`` [-].
     flight : FlightCondition
@@ -343,7 +343,8 @@ class _CoupledTrimProblem:
         self.nb = int(params.Nb)
         self.n_trim = 6 if propulsive else 1
         self.n_blade = self.blade.size
-        self.fixed = np.array([params.theta0, params.theta1c, params.theta1s, params.alphaR, 0.0])
+        self.fixed = np.array([params.theta0, params.theta1c, params.theta1s, params.alphaR,
+                               params.phiS])
         e = basis.synthesis
         self._e = (e, e @ basis.derivative, e @ basis.derivative @ basis.derivative)
 

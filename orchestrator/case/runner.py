@@ -77,18 +77,31 @@ def _interpolation_flag(options: CaseOptions) -> dict[str, int]:
     return {"input_interpolation": 1 if resolved_input_interpolation(options) == "ramp" else 0}
 
 
-def rotor_interface_values(options: CaseOptions) -> dict[str, int]:
-    """Rotor parameter values implied by ``options.interface_mass`` (None: as bound) and
-    ``options.input_interpolation``."""
-    values = _interpolation_flag(options)
+#: Rotor parameters of ``CaseOptions.rotor_controls``, in that order [rad]
+ROTOR_CONTROL_NAMES = ("theta0", "theta1c", "theta1s", "alphaR", "phiS")
+
+
+def rotor_interface_values(options: CaseOptions) -> dict[str, int | float | bool]:
+    """Rotor parameter values implied by ``options.interface_mass`` (None: as bound),
+    ``options.input_interpolation`` and ``options.rotor_controls`` (fixed controls)."""
+    values: dict[str, int | float | bool] = dict(_interpolation_flag(options))
     if options.interface_mass is not None:
         values["interface_mass"] = INTERFACE_MASS_FLAGS[options.interface_mass]
+    if options.rotor_controls is not None:
+        values["trim"] = False
+        values.update(zip(ROTOR_CONTROL_NAMES, map(float, options.rotor_controls), strict=True))
     return values
 
 
-def fuselage_interface_values(options: CaseOptions) -> dict[str, int]:
-    """Fuselage parameter values implied by ``options.input_interpolation``."""
-    return _interpolation_flag(options)
+def fuselage_interface_values(options: CaseOptions) -> dict[str, int | float]:
+    """Fuselage parameter values implied by ``options.input_interpolation`` and
+    ``options.fuselage_trim_loads`` (they replace the Rotor's trim-mean loads as the balance)."""
+    from .description import TRIM_LOADS
+
+    values: dict[str, int | float] = dict(_interpolation_flag(options))
+    if options.fuselage_trim_loads is not None:
+        values.update(zip(TRIM_LOADS, map(float, options.fuselage_trim_loads), strict=True))
+    return values
 
 
 @dataclass
@@ -146,6 +159,13 @@ class CaseOptions:
         with ``algorithm="iterative"`` at steps up to 2.5 deg (:data:`RAMP_MAX_STEP_DEG`),
         else ``hold``.  ``ramp`` with an explicit scheme is refused (it would delay the
         inputs by one step).
+    rotor_controls : sequence of 5 float or None
+        Re-trimmed controls ``(theta0, theta1c, theta1s, alphaR, phiS)`` [rad] held by the Rotor
+        (bound ``trim = false``), e.g. the coupled harmonic balance's with the controller on
+        (``acsr verify --retrim``); None: the Rotor's own propulsive trim (default).
+    fuselage_trim_loads : sequence of 6 float or None
+        The Fuselage's trim balance ``trim.F0x ... trim.M0z`` [N, N m] (the mean hub loads it
+        cancels); None: the Rotor's trim-mean loads (default).
     """
 
     mu: float = 0.3
@@ -167,6 +187,8 @@ class CaseOptions:
     extra: dict = field(default_factory=dict)
     interface_mass: str | None = None
     input_interpolation: str = "auto"
+    rotor_controls: tuple[float, ...] | None = None
+    fuselage_trim_loads: tuple[float, ...] | None = None
 
     def validate(self) -> None:
         """Raise ValueError naming the option and its range."""
@@ -186,6 +208,11 @@ class CaseOptions:
         if self.input_interpolation not in INPUT_INTERPOLATIONS:
             raise ValueError(f"input_interpolation = {self.input_interpolation!r} is not one "
                              f"of {', '.join(INPUT_INTERPOLATIONS)}")
+        for name, size in (("rotor_controls", 5), ("fuselage_trim_loads", 6)):
+            value = getattr(self, name)
+            if value is not None and (len(value) != size or not all(
+                    math.isfinite(float(v)) for v in value)):
+                raise ValueError(f"{name} = {value!r} is not valid: {size} finite values")
         if self.input_interpolation == "ramp" and self.algorithm != "iterative":
             raise ValueError(f"input_interpolation = 'ramp' needs algorithm = 'iterative' "
                              f"(got {self.algorithm!r}): an explicit scheme sets step-start "

@@ -374,7 +374,9 @@ def sampled_amplitudes(solution, sampling: SamplingModel,
 
 
 def solve_reference(mu: float, controller, n_blades: int = 4, floquet: bool = True,
-                    condition: str = "sampled", accelerations: str = "continuous") -> HbResult:
+                    condition: str = "sampled", accelerations: str = "continuous",
+                    fixed_trim: Sequence[float] | None = None,
+                    trim_loads: Sequence[float] | None = None) -> HbResult:
     """Harmonic balance and Floquet analysis of one advance ratio, baseline and controlled.
 
     Parameters
@@ -396,13 +398,21 @@ def solve_reference(mu: float, controller, n_blades: int = 4, floquet: bool = Tr
     accelerations : {"continuous", "samples"}
         Semantics of the co-simulation's station accelerations (its summary's
         ``accel_basis``), passed to :func:`sampled_amplitudes`.
+    fixed_trim : sequence of 6 float, optional
+        The held ``(lambda, theta0, theta1c, theta1s, alphaR, phiS)`` [-, rad] of a
+        re-trimmed co-simulation (:func:`cosim_trim_vector`); default the isolated trim.
+    trim_loads : sequence of 6 float, optional
+        The Fuselage's trim balance of that co-simulation [N, N m]; default the isolated
+        trim's mean loads.
     """
     from reference import CoupledOptions, build_case, floquet_analysis, solve_coupled
 
-    options = CoupledOptions(trim="fixed")
+    options = CoupledOptions(trim="fixed", fixed_trim=None if fixed_trim is None
+                             else tuple(float(v) for v in fixed_trim))
     seconds: dict[str, float] = {}
     t0 = time.perf_counter()
-    case = build_case(mu, n_blades=n_blades)
+    case = build_case(mu, n_blades=n_blades, fuselage_options=None if trim_loads is None
+                      else {"trim_loads": np.asarray(trim_loads, dtype=float)})
     c = controller.common
     sampling = SamplingModel.of(case.fuselage.state_space, SAMPLED_OUTPUTS, c.dt, c.omega_d,
                                 controller.problem.delay, case.model.interface_mass)
@@ -433,6 +443,40 @@ def solve_reference(mu: float, controller, n_blades: int = 4, floquet: bool = Tr
         amplitudes["controlled"] = (sampled_amplitudes(ctrl, sampling, accelerations)
                                     if condition == "sampled" else ctrl.amplitudes())
     return HbResult(amplitudes, results, seconds, failures)
+
+
+def retrimmed_trim(mu: float, controller, n_blades: int = 4
+                   ) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Controls and balance of the coupled trim with the IMP on (``acsr verify --retrim``).
+
+    The coupled harmonic balance with the propulsive trim solved (``trim="coupled"``) and the
+    IMP's sampled-data condition: its ``(theta0, theta1c, theta1s, alphaR, phiS)`` [rad] and
+    its mean hub loads [N, N m].  A co-simulation holding those controls, with those loads as
+    the Fuselage's trim balance, has the same controlled periodic solution with no static
+    deflection (``test_held_coupled_trim_reproduces_the_coupled_solution``); with the isolated
+    trim's controls that solution ceases to exist above mu ~ 0.3835 (docs/reference_hb.md).
+    """
+    from reference import CoupledOptions, build_case, solve_coupled
+
+    case = build_case(mu, n_blades=n_blades)
+    c = controller.common
+    sampling = SamplingModel.of(case.fuselage.state_space, SAMPLED_OUTPUTS, c.dt, c.omega_d,
+                                controller.problem.delay, case.model.interface_mass)
+    options = CoupledOptions(trim="coupled")
+    base = solve_coupled(case=case, options=options)
+    ctrl = solve_coupled(case=case, options=options, initial=base,
+                         control=imp_control_spec(controller, sampling, "sampled"))
+    controls = tuple(float(v) for v in ctrl.trim_vector[1:6])
+    loads = tuple(float(v) for v in np.asarray(ctrl.hub_load_coefficients)[0])
+    return controls, loads
+
+
+def cosim_trim_vector(summary: Mapping) -> tuple[float, ...]:
+    """``(lambda, theta0, theta1c, theta1s, alphaR, phiS)`` [-, rad] the co-simulated Rotor
+    held (its ``summary.json`` ``trim`` block, angles in degrees)."""
+    trim = summary["trim"]
+    return (float(trim["lambda"]), *(math.radians(float(trim[f"{k}_deg"])) for k in
+                                     ("theta0", "theta1c", "theta1s", "alphaR", "phiS")))
 
 
 def floquet_rows(mu: float, phase: str, result, max_frequency_per_rev: float = 1.0
@@ -679,7 +723,8 @@ def _check_reused_cases(folder: Path, cases, options) -> None:
 def run_verify(system: str | Path, out: str | Path, mus: Sequence[float],
                controller: str = "imp", jobs: int = 1, options=None,
                log: Callable[..., None] | None = print,
-               reference: Callable[[float], HbResult] | None = None) -> dict:
+               reference: Callable[[float], HbResult] | None = None,
+               retrim: bool = False) -> dict:
     """Run both paths for every mu and write ``verify.csv``, ``verify.md``, ``floquet.csv``.
 
     Parameters
@@ -700,6 +745,11 @@ def run_verify(system: str | Path, out: str | Path, mus: Sequence[float],
         Progress lines.
     reference : callable, optional
         ``mu -> HbResult`` (default :func:`solve_reference` with the controller FMU's design).
+    retrim : bool
+        Fly every case with the controls re-trimmed for the controller on
+        (:func:`retrimmed_trim`, one case per mu, run one after the other) and compare with
+        the harmonic balance at the controls the co-simulated Rotor held: the controlled
+        comparison where the isolated trim's steady state does not exist (mu = 0.4).
 
     Returns
     -------
@@ -719,20 +769,46 @@ def run_verify(system: str | Path, out: str | Path, mus: Sequence[float],
     fmu = _controller_fmu(system, controller)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    if reference is None:
+    from .runner import CaseOptions
+
+    retrims: dict[float, tuple[tuple[float, ...], tuple[float, ...]]] = {}
+    held: dict[float, tuple[float, ...]] = {}  # mu -> the trim vector the co-simulation held
+    nb = options.blades if options is not None else 4
+    if reference is None or retrim:
         ctrl = load_fmu_controller(fmu)
-        nb = options.blades if options is not None else 4
         # the case binds the communication step into the controller (re-discretised there)
         ctrl = ctrl.for_step(_communication_step(options, ctrl.common.Omega))
-
+    if reference is None:
         def reference(mu: float) -> HbResult:
+            loads = retrims[mu][1] if mu in retrims else None
             return solve_reference(mu, ctrl, n_blades=nb, accelerations=bases.get(mu,
-                                                                                   "samples"))
+                                                                                   "samples"),
+                                   fixed_trim=held.get(mu), trim_loads=loads)
 
     _check_reused_cases(out / "cases", sweep_cases(list(mus), [controller]), options)
-    say(f"co-simulation: {len(mus)} case(s) into {out / 'cases'} ({jobs} job(s))")
-    sweep = run_sweep(system, out / "cases", list(mus), [controller], jobs=jobs,
-                      options=options, log=log)
+    if not retrim:
+        say(f"co-simulation: {len(mus)} case(s) into {out / 'cases'} ({jobs} job(s))")
+        sweep = run_sweep(system, out / "cases", list(mus), [controller], jobs=jobs,
+                          options=options, log=log)
+    else:
+        sweep = {"failed": []}
+        for mu in mus:
+            say(f"re-trimming mu = {mu:g} with the controller on (coupled harmonic balance) ...")
+            try:
+                retrims[mu] = retrimmed_trim(mu, ctrl, nb)
+            except _reference_failures() as exc:
+                say(f"  FAILED: {exc}")
+                continue
+            controls, loads = retrims[mu]
+            case_options = replace(options if options is not None else CaseOptions(),
+                                   rotor_controls=controls, fuselage_trim_loads=loads)
+            say(f"co-simulation, mu = {mu:g}, controls held at theta0 "
+                f"{math.degrees(controls[0]):.4f}, theta1c {math.degrees(controls[1]):.4f}, "
+                f"theta1s {math.degrees(controls[2]):.4f}, alphaR "
+                f"{math.degrees(controls[3]):.4f}, phiS {math.degrees(controls[4]):.4f} deg")
+            result = run_sweep(system, out / "cases", [mu], [controller], jobs=1,
+                               options=case_options, log=log)
+            sweep["failed"] += result["failed"]
     rows: list[VerifyRow] = []
     floquet: list[dict] = []
     hb_seconds: dict[float, dict[str, float]] = {}
@@ -744,6 +820,12 @@ def run_verify(system: str | Path, out: str | Path, mus: Sequence[float],
                          f"{out / 'cases' / (case.name + '.failed.txt')}); not compared")
             continue
         summary = json.loads(summary_path.read_text())
+        if retrim:
+            if case.mu not in retrims:
+                notes.append(f"mu = {case.mu:g}: the re-trim (coupled harmonic balance with "
+                             "the controller) failed; not compared")
+                continue
+            held[case.mu] = cosim_trim_vector(summary)
         basis = summary.get("controlled", summary.get("baseline", {})).get("accel_basis")
         bases[case.mu] = "continuous" if basis in CONTINUOUS_BASES else "samples"
         if not summary.get("converged", True):
@@ -785,6 +867,11 @@ def run_verify(system: str | Path, out: str | Path, mus: Sequence[float],
                     if interpolation == "ramp" else
                     " (held over the step: first order in the step)")
                  + "; docs/verify_imp.md section 10")
+    if retrim:
+        notes.append("re-trimmed: every case held the rotor controls of the coupled trim with "
+                     "the controller on (and the Fuselage balanced that trim's mean hub loads); "
+                     "the harmonic balance holds the controls and inflow the co-simulated Rotor "
+                     "held, with the same balance")
     paths = {"csv": write_verify_csv(rows, out / "verify.csv"),
              "floquet": write_floquet_csv(floquet, out / "floquet.csv"),
              "md": write_verify_md(rows, floquet, out / "verify.md", notes)}

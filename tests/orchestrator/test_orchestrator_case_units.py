@@ -309,3 +309,35 @@ def test_orchestrator_case_drift_free_phasor_removes_a_slow_transient():
     assert abs(drift_free - X) < 1e-4 * abs(X)
     with pytest.raises(ValueError, match="harmonic = 50"):
         drift_free_phasors(periodic, 50)
+
+
+def test_orchestrator_case_retrim_options_bind_fixed_controls_and_the_balance():
+    """``rotor_controls`` binds the Rotor's fixed controls (trim off) and
+    ``fuselage_trim_loads`` the Fuselage's balance; wrong sizes or non-finite values name the
+    option; the held trim vector is read back from a summary's trim block."""
+    from orchestrator.case.description import TRIM_LOADS
+    from orchestrator.case.runner import (
+        ROTOR_CONTROL_NAMES,
+        CaseOptions,
+        fuselage_interface_values,
+        rotor_interface_values,
+    )
+    from orchestrator.case.verify import cosim_trim_vector
+
+    controls = (0.24, 0.033, -0.149, 0.16, 0.0099)
+    loads = (40.0, 150.0, 21000.0, 220.0, 85.0, -6300.0)
+    options = CaseOptions(rotor_controls=controls, fuselage_trim_loads=loads)
+    options.validate()
+    rotor = rotor_interface_values(options)
+    assert rotor["trim"] is False
+    assert [rotor[n] for n in ROTOR_CONTROL_NAMES] == list(controls)
+    fuselage = fuselage_interface_values(options)
+    assert [fuselage[n] for n in TRIM_LOADS] == list(loads)
+    assert "trim" not in rotor_interface_values(CaseOptions())
+    with pytest.raises(ValueError, match="rotor_controls"):
+        CaseOptions(rotor_controls=controls[:4]).validate()
+    with pytest.raises(ValueError, match="fuselage_trim_loads"):
+        CaseOptions(fuselage_trim_loads=(*loads[:5], float("inf"))).validate()
+    summary = {"trim": {"lambda": 0.07, **{f"{n}_deg": math.degrees(v) for n, v in
+                                            zip(ROTOR_CONTROL_NAMES, controls, strict=True)}}}
+    np.testing.assert_allclose(cosim_trim_vector(summary), (0.07, *controls), rtol=1e-14)
