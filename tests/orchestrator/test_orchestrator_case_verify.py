@@ -224,6 +224,8 @@ def test_verify_compares_the_baseline_when_the_controlled_solution_does_not_exis
     (["--system", "nowhere/acsr_bo105.ssp"], "does not exist (run `acsr build` first)"),
     (["--controller", "acsr"], "controller 'acsr' is not supported by verify"),
     (["--max-revs", "2"], "max_revs = 2 is outside the valid range 3.."),
+    (["--input-interpolation", "ramp", "--algorithm", "jacobi"],
+     "input_interpolation = 'ramp' needs algorithm = 'iterative'"),
 ])
 def test_verify_cli_user_mistakes_one_line_exit_2(tmp_path, capsys, argv, message):
     system = tmp_path / "acsr_bo105.ssp"
