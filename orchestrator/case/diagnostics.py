@@ -170,8 +170,10 @@ def loop_transfer(case_ssp: str, amplitude: float = 1000.0, baseline_revs: int =
         fus = system.components[FUSELAGE]
         steps = _steps_per_rev(case_ssp)
         h = 2.0 * math.pi / omega / steps
-        options = MasterOptions(step=h, algorithm="iterative", accelerator="aitken",
-                                rtol=1e-4, explicit=[CONTROLLER], estimate_loop_gain=False)
+        # the case's coupling (CaseOptions defaults): Aitken, used here before, now diverges
+        # within a revolution from the case's start (Rotor Discard at 0.09 s)
+        options = MasterOptions(step=h, algorithm="iterative", accelerator="newton",
+                                rtol=1e-6, explicit=[CONTROLLER])
         with Master(case_ssp, options, log=None) as master:
             return _measure_loop(master, fus, sensors, amplitude, baseline_revs, ramp_revs,
                                  revs, kinds, nb, omega, steps, h, say)

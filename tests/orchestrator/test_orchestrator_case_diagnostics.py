@@ -74,7 +74,7 @@ def test_diagnostics_loop_transfer_bad_arguments_name_the_parameter(kwargs, word
                     "co-simulation five times, a few minutes")
 def test_diagnostics_held_transfer_matches_the_controllers_design_loop(tmp_path, dist):
     """The co-simulation's sampled loop transfer from the command samples to the nine sensors
-    (held, one step late) is the controller's design loop matrix ``G_e`` within 4 %
+    (held, one step late) is the controller's design loop matrix within 4 %
     (measured 1.6 % with the 30-revolution baseline of docs/verify_imp.md), and far from the
     continuous-time ``H G_c``."""
     from orchestrator.case.prepare import write_case_system
@@ -85,10 +85,12 @@ def test_diagnostics_held_transfer_matches_the_controllers_design_loop(tmp_path,
     res = loop_transfer(str(case_ssp), baseline_revs=8, ramp_revs=2, revs=6, kinds=("held",))
     problem = load_fmu_controller(dist / "ImpController.fmu").problem
     G = res["held"][:len(res["sensors"])]
-    G_e = problem.effective_matrix()
+    # the sampled loop the design assumes (for target "sampled" also its effective matrix;
+    # for the built target "continuous" the effective matrix is H G_design, checked below)
+    G_loop = problem.design_loop_matrix()
 
     def rel(a, b):
         return np.linalg.norm(a - b, 2) / np.linalg.norm(b, 2)
 
-    assert rel(G, G_e) < 0.04
+    assert rel(G, G_loop) < 0.04
     assert rel(G, problem.hold_factor() * problem.design_matrix()) > 0.04
