@@ -109,7 +109,10 @@ class MasterOptions:
         outputs at the step start).  Only the number of passes depends on it, not the
         converged answer.  None (default): ``extrapolation`` when it is > 0, else 3 (cubic:
         on a smooth interface its error is of order ``h^4``, so one Newton correction
-        usually converges the step).
+        usually converges the step) with ``accelerator="newton"`` and 1 (linear) with Aitken
+        and IQN-ILS, which iterate from the guess: a cubic through values converged only to
+        a loose ``rtol`` amplifies their error about 8 times (Aitken at ``rtol = 1e-4``
+        diverged on the helicopter case with it).
     explicit
         Iterative scheme: components coupled explicitly (Jacobi-like) inside it: every
         connection into or out of them holds the value implied by the outputs at the step
@@ -634,7 +637,12 @@ class Master:
         residual = np.empty(n_u)       # H(u) - u over the unknowns
         implied = np.empty(n_u)        # H(u)
         start = np.empty_like(u)       # the inputs implied at the step start
-        p = opts.predictor if opts.predictor is not None else (opts.extrapolation or 3)
+        # cubic by default only for Newton: one correction removes any guess error on a
+        # nearly linear interface, whereas the fixed-point accelerators start from the
+        # guess, and a cubic through loosely converged values amplifies their error
+        # about 8 times (Aitken at rtol 1e-4 diverged on the helicopter case with it)
+        p = opts.predictor if opts.predictor is not None else (
+            opts.extrapolation or (3 if newton else 1))
         carry = self._interface
         if carry is None or carry.history.shape != (p + 1, len(u)):
             carry = InterfaceState(np.abs(u), np.zeros((p + 1, len(u))))

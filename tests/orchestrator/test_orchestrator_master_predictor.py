@@ -165,3 +165,17 @@ def test_orchestrator_master_interface_state_relaid_by_name():
     same = state.relaid(["a", "b", "c"], ["a", "b", "c"], np.zeros(3))
     same.scale[0] = 99.0
     assert state.scale[0] == 1.0  # an independent copy
+
+
+@pytest.mark.parametrize("accelerator,degree", [("newton", 3), ("aitken", 1), ("iqn-ils", 1)])
+def test_orchestrator_master_default_predictor_per_accelerator(force_motion_ssp, accelerator,
+                                                               degree):
+    """The default predictor is cubic for Newton (one correction removes the guess error) and
+    linear for the fixed-point accelerators, which iterate from the guess (a cubic through
+    loosely converged values amplified their error and made Aitken at rtol 1e-4 diverge on the
+    helicopter case); the history the master keeps has ``degree + 1`` rows."""
+    options = MasterOptions(step=1e-3, algorithm="iterative", accelerator=accelerator,
+                            rtol=1e-6)
+    with Master(force_motion_ssp, options, log=None) as master:
+        master.run(0.01)
+        assert master._interface.history.shape[0] == degree + 1
