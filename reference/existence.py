@@ -31,18 +31,10 @@ CABIN_SENSORS = tuple(f"{s}.a{a}" for s in ("pilot", "midcabin", "rearcabin") fo
 
 
 def _fmu_spec(path: str, case):
-    from orchestrator.case.verify import (
-        SAMPLED_OUTPUTS,
-        SamplingModel,
-        imp_control_spec,
-        load_fmu_controller,
-    )
+    from orchestrator.case.verify import case_control_spec, load_fmu_controller
 
     ctrl = load_fmu_controller(path)
-    c = ctrl.common
-    sampling = SamplingModel.of(case.fuselage.state_space, SAMPLED_OUTPUTS, c.dt, c.omega_d,
-                                ctrl.problem.delay, case.model.interface_mass)
-    return imp_control_spec(ctrl, sampling, "sampled"), ctrl
+    return case_control_spec(case, ctrl)[0], ctrl
 
 
 def existence_row(mu: float, controller: str | None = None, floquet: bool = False) -> dict:

@@ -492,10 +492,16 @@ class AcsrSlave(FlatStateMixin, Fmi2Slave):
                 plan.append([None, var.setter if for_set else var.getter, 0, [var.name], 0])
         return plan
 
-    def _new_plan(self, plans: dict[tuple[int, int, int], list[Any]], vrs: list[int],
-                  for_set: bool) -> list[Any]:
-        """Compile and cache the plan of ``vrs``; ``plans`` maps (count, first, last) to
-        ``[(vrs, plan), ...]`` (a lookup without hashing the whole list)."""
+    def _cached_plan(self, plans: dict[tuple[int, int, int], list[Any]], vrs: list[int],
+                     for_set: bool) -> list[Any]:
+        """The plan of ``vrs`` from ``plans``, compiled and cached on first use; ``plans``
+        maps (count, first, last) to ``[(vrs, plan), ...]`` (a lookup without hashing the
+        whole list)."""
+        bucket = plans.get((len(vrs), vrs[0], vrs[-1]))
+        if bucket is not None:
+            for known, candidate in bucket:
+                if known == vrs:
+                    return candidate
         if len(plans) > _MAX_PLANS:
             plans.clear()
         plan = self._plan(tuple(vrs), for_set=for_set)
@@ -505,15 +511,7 @@ class AcsrSlave(FlatStateMixin, Fmi2Slave):
     def get_real(self, vrs: list[int]) -> list[float]:
         if not vrs:
             return []
-        plan = None
-        bucket = self._get_plans.get((len(vrs), vrs[0], vrs[-1]))
-        if bucket is not None:
-            for known, candidate in bucket:
-                if known == vrs:
-                    plan = candidate
-                    break
-        if plan is None:
-            plan = self._new_plan(self._get_plans, vrs, False)
+        plan = self._cached_plan(self._get_plans, vrs, False)
         if len(plan) == 1:
             path, accessor, stop, _names, start = plan[0]
             if path is not None:
@@ -529,15 +527,7 @@ class AcsrSlave(FlatStateMixin, Fmi2Slave):
     def set_real(self, vrs: list[int], values: list[float]) -> None:
         if not vrs:
             return
-        plan = None
-        bucket = self._set_plans.get((len(vrs), vrs[0], vrs[-1]))
-        if bucket is not None:
-            for known, candidate in bucket:
-                if known == vrs:
-                    plan = candidate
-                    break
-        if plan is None:
-            plan = self._new_plan(self._set_plans, vrs, True)
+        plan = self._cached_plan(self._set_plans, vrs, True)
         isfinite = math.isfinite
         if len(plan) == 1 and plan[0][0] is not None:
             _path, accessor, stop, names, start = plan[0]

@@ -31,7 +31,7 @@ from orchestrator.master import Master, MasterOptions
 from orchestrator.results import RunResult, RunStatistics
 from orchestrator.ssp import load_system, rewrite_ssp
 
-from .description import CONTROLLER, ROTOR, TRIM_CONTROLS
+from .description import CONTROLLER, ROTOR, TRIM_CONTROLS, TRIM_LOADS
 from .errors import CaseError
 from .harmonics import harmonic_phasors
 from .plots import plot_loads_and_forces, plot_nbrev_amplitudes, plot_time_histories
@@ -96,8 +96,6 @@ def rotor_interface_values(options: CaseOptions) -> dict[str, int | float | bool
 def fuselage_interface_values(options: CaseOptions) -> dict[str, int | float]:
     """Fuselage parameter values implied by ``options.input_interpolation`` and
     ``options.fuselage_trim_loads`` (they replace the Rotor's trim-mean loads as the balance)."""
-    from .description import TRIM_LOADS
-
     values: dict[str, int | float] = dict(_interpolation_flag(options))
     if options.fuselage_trim_loads is not None:
         values.update(zip(TRIM_LOADS, map(float, options.fuselage_trim_loads), strict=True))

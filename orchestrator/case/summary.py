@@ -57,18 +57,23 @@ def monitored_channels() -> tuple[list[str], list[int]]:
     return names, groups
 
 
-def station_motion_basis(columns: Mapping[str, object]):
+#: the continuous bases in order of preference: (accel_basis, kind of
+#: :func:`.harmonics.continuous_acceleration_phasors`, stem of ``<station>.<stem><axis>``)
+MOTION_BASES = ((ACCEL_CONTINUOUS_DISPLACEMENT, "displacement", ""),
+                (ACCEL_CONTINUOUS, "velocity", "v"))
+
+
+def station_motion_basis(columns: Mapping[str, object]) -> tuple[str, str, str]:
     """The best basis of continuous station accelerations that ``columns`` offer.
 
-    Returns ``(accel_basis, column)``: :data:`ACCEL_CONTINUOUS_DISPLACEMENT` when every
-    station has displacement outputs ``<station>.{x,y,z}``, else :data:`ACCEL_CONTINUOUS` with
-    the velocities ``<station>.v{x,y,z}``, else :data:`ACCEL_SAMPLES`; ``column(station,
-    axis)`` names the column to read (the acceleration itself for the samples).
+    Returns ``(accel_basis, kind, stem)`` from :data:`MOTION_BASES` when every station has the
+    outputs ``<station>.<stem>{x,y,z}`` (displacements preferred), else
+    ``(ACCEL_SAMPLES, "samples", "a")``: the acceleration samples themselves.
     """
-    for basis, stem in ((ACCEL_CONTINUOUS_DISPLACEMENT, ""), (ACCEL_CONTINUOUS, "v")):
+    for basis, kind, stem in MOTION_BASES:
         if all(f"{FUSELAGE}.{st}.{stem}{ax}" in columns for st in STATIONS for ax in AXES):
-            return basis, (lambda st, ax, stem=stem: f"{FUSELAGE}.{st}.{stem}{ax}")
-    return ACCEL_SAMPLES, (lambda st, ax: f"{FUSELAGE}.{st}.a{ax}")
+            return basis, kind, stem
+    return ACCEL_SAMPLES, "samples", "a"
 
 
 def phase_block(columns: Mapping[str, np.ndarray], nb: int, omega: float,
@@ -113,13 +118,12 @@ def phase_block(columns: Mapping[str, np.ndarray], nb: int, omega: float,
     w = nb * omega
     samples = {st: {ax: abs(ph(f"{FUSELAGE}.{st}.a{ax}")) / G0 for ax in AXES}
                for st in STATIONS}
-    basis, column = station_motion_basis(columns)
+    basis, kind, stem = station_motion_basis(columns)
     if basis == ACCEL_SAMPLES:  # a fuselage FMU without station motion outputs
         accel = samples
     else:  # -(Nb Omega)^2 X or j Nb Omega V: the continuous acceleration phasor
-        kind = "displacement" if basis == ACCEL_CONTINUOUS_DISPLACEMENT else "velocity"
         accel = {st: {ax: abs(continuous_acceleration_phasors(
-            columns[column(st, ax)], nb, omega, kind)) / G0 for ax in AXES}
+            columns[f"{FUSELAGE}.{st}.{stem}{ax}"], nb, omega, kind)) / G0 for ax in AXES}
             for st in STATIONS}
     force, stroke, power, power_mean = [], [], [], []
     for i in range(1, N_ACTUATORS + 1):

@@ -341,6 +341,20 @@ def imp_control_spec(controller, sampling: SamplingModel, condition: str = "samp
     return ControlSpec("sensors", sensors=sensors, W=problem.W, R=R_eff, design_transfer=G_e)
 
 
+def case_control_spec(case, controller, condition: str = "sampled"):
+    """The IMP's ``ControlSpec`` (:func:`imp_control_spec`) for a reference case, with the
+    :class:`SamplingModel` of the case's fuselage at the controller's step and delay.
+
+    Returns
+    -------
+    (reference.ControlSpec, SamplingModel)
+    """
+    c = controller.common
+    sampling = SamplingModel.of(case.fuselage.state_space, SAMPLED_OUTPUTS, c.dt, c.omega_d,
+                                controller.problem.delay, case.model.interface_mass)
+    return imp_control_spec(controller, sampling, condition), sampling
+
+
 def sampled_amplitudes(solution, sampling: SamplingModel,
                        accelerations: str = "continuous") -> dict[str, float]:
     """``solution.amplitudes()`` with the co-simulation's sample semantics: the outputs of
@@ -413,10 +427,7 @@ def solve_reference(mu: float, controller, n_blades: int = 4, floquet: bool = Tr
     t0 = time.perf_counter()
     case = build_case(mu, n_blades=n_blades, fuselage_options=None if trim_loads is None
                       else {"trim_loads": np.asarray(trim_loads, dtype=float)})
-    c = controller.common
-    sampling = SamplingModel.of(case.fuselage.state_space, SAMPLED_OUTPUTS, c.dt, c.omega_d,
-                                controller.problem.delay, case.model.interface_mass)
-    spec = imp_control_spec(controller, sampling, condition)
+    spec, sampling = case_control_spec(case, controller, condition)
     seconds["case"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     base = solve_coupled(case=case, options=options)
@@ -459,13 +470,10 @@ def retrimmed_trim(mu: float, controller, n_blades: int = 4
     from reference import CoupledOptions, build_case, solve_coupled
 
     case = build_case(mu, n_blades=n_blades)
-    c = controller.common
-    sampling = SamplingModel.of(case.fuselage.state_space, SAMPLED_OUTPUTS, c.dt, c.omega_d,
-                                controller.problem.delay, case.model.interface_mass)
     options = CoupledOptions(trim="coupled")
     base = solve_coupled(case=case, options=options)
     ctrl = solve_coupled(case=case, options=options, initial=base,
-                         control=imp_control_spec(controller, sampling, "sampled"))
+                         control=case_control_spec(case, controller)[0])
     controls = tuple(float(v) for v in ctrl.trim_vector[1:6])
     loads = tuple(float(v) for v in np.asarray(ctrl.hub_load_coefficients)[0])
     return controls, loads

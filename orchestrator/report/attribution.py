@@ -71,6 +71,7 @@ def _phasors(phase: Phase, names: list[str], which: int,
     controller's CSV holds its controlled phase only)."""
     from orchestrator.case.description import STATIONS
     from orchestrator.case.harmonics import continuous_acceleration_phasors, harmonic_phasors
+    from orchestrator.case.summary import MOTION_BASES
 
     info = case_info(phase)
     nb = info["Nb"]
@@ -80,12 +81,12 @@ def _phasors(phase: Phase, names: list[str], which: int,
     accel = [n.split(".")[0] in STATIONS and n.split(".")[-1] in ("ax", "ay", "az")
              for n in names]
     revs, kind = None, "samples"
-    for basis, stem in (("displacement", ""), ("velocity", "v")):
+    for _basis, basis_kind, stem in MOTION_BASES:
         cols = [f"Fuselage.{n[:-2]}{stem}{n[-1]}" if a else f"Fuselage.{n}"
                 for n, a in zip(names, accel, strict=True)]
         try:
             revs = _last_revolutions(phase, fallback, which, cols, info)
-            kind = basis
+            kind = basis_kind
             break
         except ReportInputError:
             continue

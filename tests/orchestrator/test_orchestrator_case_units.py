@@ -285,8 +285,7 @@ def test_orchestrator_case_continuous_accelerations_from_displacements_and_veloc
     cols.update({f"{FUSELAGE}.{st}.v{ax}": vel for st in STATIONS for ax in "xyz"})
     assert station_motion_basis(cols)[0] == ACCEL_CONTINUOUS
     cols.update({f"{FUSELAGE}.{st}.{ax}": dis for st in STATIONS for ax in "xyz"})
-    basis, column = station_motion_basis(cols)
-    assert basis == ACCEL_CONTINUOUS_DISPLACEMENT and column("pilot", "z") == "Fuselage.pilot.z"
+    assert station_motion_basis(cols) == (ACCEL_CONTINUOUS_DISPLACEMENT, "displacement", "")
 
 
 def test_orchestrator_case_drift_free_phasor_removes_a_slow_transient():
